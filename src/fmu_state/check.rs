@@ -1,7 +1,7 @@
 //! The one compatibility check of a decoded state against the instance that restores it,
 //! over the call-state table of the instance's face.
 
-use super::{Inconsistency, StateError};
+use super::{Inconsistency, InstanceOf, StateError};
 use crate::engine::saved::Saved;
 use crate::engine::{Interface, Model};
 
@@ -27,7 +27,7 @@ pub struct CallStates<'a, S> {
     /// The state's name, for messages.
     pub name: fn(S) -> &'static str,
     /// How a message names an instance of an interface: "a Co-Simulation".
-    pub instance: fn(Interface) -> String,
+    pub instance: fn(Interface) -> InstanceOf,
 }
 
 /// The code of call state `s` in a payload: its index in `coded`.

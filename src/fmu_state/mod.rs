@@ -33,6 +33,21 @@ impl fmt::Display for This {
     }
 }
 
+/// How a message names an instance of a face's interface: "a Co-Simulation", "an FMI 3.0
+/// Co-Simulation".
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InstanceOf {
+    /// What the face puts before the interface's name: "a ", "an FMI 3.0 ".
+    pub prefix: &'static str,
+    pub interface: Interface,
+}
+
+impl fmt::Display for InstanceOf {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}{}", self.prefix, self.interface.name())
+    }
+}
+
 /// Why a serialized state cannot be read, or a state cannot be serialized. Worded once, by
 /// [`fmt::Display`]; the face prefixes its function name.
 #[derive(Debug)]
@@ -84,11 +99,11 @@ pub enum Inconsistency {
     Content(ContentError),
     /// The content checks of a DEController state.
     Controller(ControllerContentError),
-    /// A call state the instance's interface never enters; `instance` words the interface
-    /// ("a Co-Simulation", "an FMI 3.0 Co-Simulation").
+    /// A call state the instance's interface never enters; `instance` names the instance's
+    /// face and interface.
     NeverEntered {
         state: &'static str,
-        instance: String,
+        instance: InstanceOf,
     },
     /// A call state that contradicts the run (ended at the stroke, or not).
     RunMismatch { state: &'static str, failed: bool },
