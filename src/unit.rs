@@ -28,19 +28,6 @@ impl Kind {
             Kind::Controller => CONTROLLER_IDENTIFIER,
         }
     }
-
-    /// The name of the model whose GUID (FMI 2.0) or instantiationToken (FMI 3.0) is `token`,
-    /// if it is one of this library's: how a saved state names the model that wrote it.
-    pub fn of_token(token: &[u8]) -> Option<&'static str> {
-        use crate::model_description as md;
-        if token == md::guid().as_bytes() || token == md::fmi3::instantiation_token().as_bytes() {
-            Some(Kind::Plant.name())
-        } else if token == md::controller::guid().as_bytes() {
-            Some(Kind::Controller.name())
-        } else {
-            None
-        }
-    }
 }
 
 /// The model behind one instance. Not boxed: the instance itself lives in one heap box, and
@@ -259,5 +246,30 @@ impl Unit {
     ) -> Result<(), CoreError> {
         self.plant("directional derivatives")?
             .directional_derivative(unknowns, knowns, dv_known, dv_unknown, phase)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::variables::vr;
+
+    /// The plant's fast Real read goes through the unit (the engine's test of
+    /// `Model::get_reals_fast` checks what it reads); the controller has none.
+    #[test]
+    fn the_fast_read_is_the_plants() {
+        let vrs = [vr::DELTA, vr::F_INT];
+        let mut m = Model::new(Interface::CoSimulation);
+        m.enter_initialization();
+        m.exit_initialization().unwrap();
+        m.do_step(0.0, 0.25).unwrap();
+        let mut direct = [0.0; 2];
+        assert!(m.get_reals_fast(&vrs, &mut direct, Phase::Running));
+        let unit = Unit::Plant(m);
+        let mut out = [0.0; 2];
+        assert!(unit.get_reals_fast(&vrs, &mut out, Phase::Running));
+        assert_eq!(out.map(f64::to_bits), direct.map(f64::to_bits));
+        let controller = Unit::new(Kind::Controller, Interface::CoSimulation);
+        assert!(!controller.get_reals_fast(&vrs, &mut out, Phase::Running));
     }
 }

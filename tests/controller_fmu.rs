@@ -457,6 +457,11 @@ fn corrupt_controller_states_are_refused() {
             "call state stepComplete without a run",
         ),
         (
+            "settled values without a run",
+            Box::new(|s| s.run = None),
+            "settled initialization values saved without a run",
+        ),
+        (
             "a NaN parameter",
             Box::new(move |s| s.values[idx("controller.G")] = SavedValue::Real(f64::NAN)),
             "controller.G = NaN is not a finite number",

@@ -21,7 +21,7 @@ fn main() {
         let expected = de_actuator::fmu_state::Expected {
             guid: de_actuator::model_description::guid(),
             model: de_actuator::unit::Kind::Plant.name(),
-            model_of: de_actuator::unit::Kind::of_token,
+            model_of: de_actuator::face::boundary::model_of,
         };
         let opened = de_actuator::fmu_state::open(
             &b,

@@ -1,7 +1,7 @@
 //! The content of a serialized DEController state, free of any envelope: what is saved of a
 //! [`ControllerModel`], and the checks that make a decoded state one the controller could have
 //! produced. The envelope (magic, format version, interface byte, GUID, CRC-32) is the plant's
-//! ([`crate::fmu_state::envelope`]); the GUID field carries DEController's GUID, so that a
+//! (the FMU-state envelope, which seals this content as it seals the plant's); the GUID field carries DEController's GUID, so that a
 //! plant state given to the controller, or the reverse, is refused by name before this
 //! payload is read.
 //!
@@ -16,12 +16,10 @@ use super::model::{ControllerModel, Run};
 use super::variables::{N_VARS, VARIABLES};
 use crate::control::observer::DesignError;
 use crate::control::{Clocks, ControlLoop, ControlState, ControlStateError};
-use crate::engine::config::MAX_START_TIME;
 use crate::engine::error::{ConfigError, ValueProblem};
+use crate::engine::saved::{check_experiment, ExperimentError};
 use crate::engine::table::STOP_TIME_EPS;
 use crate::engine::values::{value_problem, Value, Values};
-use crate::fmu_state::envelope::{encode_payload, seal_payload};
-use crate::fmu_state::StateError;
 use crate::variables::{Causality, Kind};
 use serde::{Deserialize, Serialize};
 use std::ffi::CString;
@@ -90,12 +88,9 @@ pub enum ContentError {
     },
     /// An output or calculated parameter is NaN or infinite.
     NotFinite { name: &'static str, value: f64 },
-    /// The start time violates |startTime| <= MAX_START_TIME.
-    StartTime(f64),
-    /// The stop time is not finite or lies before the start time.
-    StopTime { stop: f64, start: f64 },
-    /// A run is saved while the initialization values are unsettled.
-    UnsettledRun,
+    /// The experiment, or the run's presence, breaks a rule of every model's state (the
+    /// plant's rules: [`check_experiment`]).
+    Experiment(ExperimentError),
     /// The saved parameters do not make a valid configuration.
     Config(ConfigError),
     /// The observer cannot be designed for the saved parameters (eq 19).
@@ -182,17 +177,7 @@ impl std::fmt::Display for ContentError {
             ContentError::NotFinite { name, value } => {
                 write!(f, "{name} = {value} is not a finite number")
             }
-            ContentError::StartTime(t) => write!(
-                f,
-                "start time {t} s violates |startTime| <= {MAX_START_TIME} s"
-            ),
-            ContentError::StopTime { stop, start } => write!(
-                f,
-                "stop time {stop} s violates start time {start} s <= stop time < inf"
-            ),
-            ContentError::UnsettledRun => {
-                f.write_str("a run saved with unsettled initialization values")
-            }
+            ContentError::Experiment(e) => e.fmt(f),
             ContentError::Config(e) => e.fmt(f),
             ContentError::Design(e) => write!(f, "the observer cannot be designed: {e}"),
             ContentError::Time { time, start, stop } => match stop {
@@ -349,25 +334,19 @@ impl ControllerSaved {
                 _ => {}
             }
         }
-        if self.start_time.is_nan() || self.start_time.abs() > MAX_START_TIME {
-            return Err(ContentError::StartTime(self.start_time));
-        }
-        if let Some(stop) = self.stop_time {
-            if !(stop.is_finite() && stop >= self.start_time) {
-                return Err(ContentError::StopTime {
-                    stop,
-                    start: self.start_time,
-                });
-            }
-        }
-        if self.dirty && self.run.is_some() {
-            return Err(ContentError::UnsettledRun);
-        }
+        check_experiment(
+            self.start_time,
+            self.stop_time,
+            self.dirty,
+            self.run.is_some(),
+        )
+        .map_err(ContentError::Experiment)?;
         let mut m = ControllerModel::new();
         m.values = values;
         m.start_time = self.start_time;
         m.stop_time = self.stop_time;
-        m.dirty = self.dirty || self.run.is_none();
+        // Checked above: unsettled exactly when there is no run.
+        m.dirty = self.dirty;
         m.run = match self.run {
             None => None,
             Some(run) => Some(m.restore_run(run)?),
@@ -399,18 +378,6 @@ impl ControllerModel {
         committed.state = run.control;
         Ok(Run { committed, time: t })
     }
-}
-
-/// The envelope of controller `m` in the face's call state `call_state`, for interface byte
-/// `interface`, tagged with DEController's GUID `guid`.
-pub fn seal(
-    interface: u8,
-    call_state: u8,
-    m: &ControllerModel,
-    guid: &str,
-) -> Result<Vec<u8>, StateError> {
-    let payload = encode_payload(&ControllerSaved::of(m, call_state))?;
-    Ok(seal_payload(interface, &payload, guid))
 }
 
 #[cfg(test)]
@@ -568,7 +535,15 @@ mod tests {
                     s.dirty = true;
                     refused(s)
                 },
-                "unsettled initialization values",
+                "a run saved with unsettled initialization values",
+            ),
+            (
+                {
+                    let mut s = ControllerSaved::of(&ControllerModel::new(), 0);
+                    s.dirty = false;
+                    refused(s)
+                },
+                "settled initialization values saved without a run",
             ),
             (run(&|c| c.next_sample += 1), "next_sample = 51"),
             (

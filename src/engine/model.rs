@@ -525,7 +525,7 @@ impl Model {
         }
     }
 
-    /// fmi2GetReal's fast path: when nothing is stale (Co-Simulation, or the run already
+    /// The fast path of a face's Real read: when nothing is stale (Co-Simulation, or the run already
     /// built) and every value reference names a Real variable other than the state and
     /// derivative locals, reads them into `out` and returns true, one table look-up per value;
     /// else returns false and writes nothing (the general path then checks, refreshes and
@@ -799,7 +799,7 @@ mod tests {
     use super::*;
     use crate::engine::table::TableModel;
 
-    /// fmi2GetReal's fast path takes the plain Real variables of a running Co-Simulation and
+    /// The fast path of a face's Real read takes the plain Real variables of a running Co-Simulation and
     /// reads what the general path reads; it leaves everything else to the general path: a
     /// state local, an unknown or non-Real value reference, a stale run, Model Exchange.
     #[test]
@@ -839,8 +839,6 @@ mod tests {
             assert!(!m.get_reals_fast(&[other], &mut one, Phase::Running));
             assert_eq!(one, [7.0]);
         }
-        let unit = crate::unit::Unit::Plant(m);
-        assert!(unit.get_reals_fast(&vrs, &mut out, Phase::Running));
         let mut me = Model::new(Interface::ModelExchange);
         me.setup_experiment(0.0, None).unwrap();
         me.enter_initialization();

@@ -63,15 +63,8 @@ pub enum ContentError {
         last_step_status: u8,
         terminated: bool,
     },
-    /// The saved start time violates |startTime| <= MAX_START_TIME.
-    StartTime(f64),
-    /// The saved stop time is not finite or lies before the start time.
-    StopTime { stop: f64, start: f64 },
-    /// A run is saved while the initialization values are unsettled.
-    UnsettledRun,
-    /// Settled initialization values are saved without a run (the FMU saves a state without
-    /// a run as unsettled: the run is rebuilt from the values).
-    SettledWithoutRun,
+    /// The experiment, or the run's presence, breaks a rule of every model's state.
+    Experiment(ExperimentError),
     /// The saved parameters do not make a valid configuration.
     Config(ConfigError),
     /// The saved run cannot be rebuilt.
@@ -104,25 +97,70 @@ impl std::fmt::Display for ContentError {
                 f,
                 "last step status {last_step_status}, terminated = {terminated} do not go together"
             ),
-            ContentError::StartTime(t) => {
-                write!(
-                    f,
-                    "start time {t} s violates |startTime| <= {MAX_START_TIME} s"
-                )
-            }
-            ContentError::StopTime { stop, start } => write!(
-                f,
-                "stop time {stop} s violates start time {start} s <= stop time < inf"
-            ),
-            ContentError::UnsettledRun => {
-                f.write_str("a run saved with unsettled initialization values")
-            }
-            ContentError::SettledWithoutRun => {
-                f.write_str("settled initialization values saved without a run")
-            }
+            ContentError::Experiment(e) => e.fmt(f),
             ContentError::Config(e) => e.fmt(f),
             ContentError::Run(e) => e.fmt(f),
         }
+    }
+}
+
+/// Why the saved experiment, or the presence of a saved run, is not what a model saves: the
+/// rules that every model's state keeps (the plant's and DEController's alike).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExperimentError {
+    /// The saved start time violates |startTime| <= MAX_START_TIME.
+    StartTime(f64),
+    /// The saved stop time is not finite or lies before the start time.
+    StopTime { stop: f64, start: f64 },
+    /// A run is saved while the initialization values are unsettled.
+    UnsettledRun,
+    /// Settled initialization values are saved without a run (a model saves a state without
+    /// a run as unsettled: the run is rebuilt from the values).
+    SettledWithoutRun,
+}
+
+impl std::fmt::Display for ExperimentError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ExperimentError::StartTime(t) => write!(
+                f,
+                "start time {t} s violates |startTime| <= {MAX_START_TIME} s"
+            ),
+            ExperimentError::StopTime { stop, start } => write!(
+                f,
+                "stop time {stop} s violates start time {start} s <= stop time < inf"
+            ),
+            ExperimentError::UnsettledRun => {
+                f.write_str("a run saved with unsettled initialization values")
+            }
+            ExperimentError::SettledWithoutRun => {
+                f.write_str("settled initialization values saved without a run")
+            }
+        }
+    }
+}
+
+/// The rules of a saved experiment and run, the same for every model: the start time and
+/// stop time as setting up the experiment accepts them, and the initialization values
+/// unsettled (`dirty`) exactly when no run is saved (`has_run`).
+pub fn check_experiment(
+    start: f64,
+    stop: Option<f64>,
+    dirty: bool,
+    has_run: bool,
+) -> Result<(), ExperimentError> {
+    if start.is_nan() || start.abs() > MAX_START_TIME {
+        return Err(ExperimentError::StartTime(start));
+    }
+    if let Some(stop) = stop {
+        if !(stop.is_finite() && stop >= start) {
+            return Err(ExperimentError::StopTime { stop, start });
+        }
+    }
+    match (dirty, has_run) {
+        (true, true) => Err(ExperimentError::UnsettledRun),
+        (false, false) => Err(ExperimentError::SettledWithoutRun),
+        _ => Ok(()),
     }
 }
 
@@ -161,7 +199,7 @@ impl Saved {
     ///   controller's), nor do the bytes of a string beyond NUL (the label is escaped when
     ///   logged);
     /// - `derivs`: finite, and non-zero only where the FMU keeps them;
-    /// - `start_time`, `stop_time`: as fmi2SetupExperiment accepts them. A run time past the
+    /// - `start_time`, `stop_time`: as setting up the experiment accepts them. A run time past the
     ///   stop time needs no rule: the FMU reaches the stop time (to its grid tolerance), and
     ///   the next step is refused there as documented (`StepError::PastStop`);
     /// - `sim`: the configuration valid, the run's time, plant and controller as
@@ -231,7 +269,7 @@ impl Saved {
         if derivs.iter().flatten().any(|x| !x.is_finite()) {
             return Err(ContentError::DerivativeNotFinite);
         }
-        // fmi2SetRealInputDerivatives (Co-Simulation only) keeps the derivatives of the
+        // Setting input derivatives (Co-Simulation only) keeps the derivatives of the
         // interpolated inputs and ignores the others.
         for (i, d) in derivs.iter().enumerate() {
             let kept = interface == Interface::CoSimulation
@@ -250,23 +288,13 @@ impl Saved {
                 terminated: self.terminated,
             });
         }
-        if self.start_time.is_nan() || self.start_time.abs() > MAX_START_TIME {
-            return Err(ContentError::StartTime(self.start_time));
-        }
-        if let Some(stop) = self.stop_time {
-            if !(stop.is_finite() && stop >= self.start_time) {
-                return Err(ContentError::StopTime {
-                    stop,
-                    start: self.start_time,
-                });
-            }
-        }
-        if self.dirty && self.sim.is_some() {
-            return Err(ContentError::UnsettledRun);
-        }
-        if !self.dirty && self.sim.is_none() {
-            return Err(ContentError::SettledWithoutRun);
-        }
+        check_experiment(
+            self.start_time,
+            self.stop_time,
+            self.dirty,
+            self.sim.is_some(),
+        )
+        .map_err(ContentError::Experiment)?;
         let kind = match interface {
             Interface::CoSimulation => RunKind::Stepped { ended: failed },
             Interface::ModelExchange => RunKind::TimeSet,
@@ -410,7 +438,10 @@ mod tests {
         let mut s = saved();
         s.start_time = 2.0 * MAX_START_TIME;
         let (e, text) = refused(s);
-        assert_eq!(e, ContentError::StartTime(2.0 * MAX_START_TIME));
+        assert_eq!(
+            e,
+            ContentError::Experiment(ExperimentError::StartTime(2.0 * MAX_START_TIME))
+        );
         let (t, max) = (2.0 * MAX_START_TIME, MAX_START_TIME);
         assert_eq!(
             text,
@@ -423,10 +454,10 @@ mod tests {
         let (e, text) = refused(s);
         assert_eq!(
             e,
-            ContentError::StopTime {
+            ContentError::Experiment(ExperimentError::StopTime {
                 stop: 0.5,
                 start: 1.0
-            }
+            })
         );
         assert_eq!(
             text,
@@ -434,7 +465,7 @@ mod tests {
         );
 
         assert_eq!(
-            ContentError::UnsettledRun.to_string(),
+            ContentError::Experiment(ExperimentError::UnsettledRun).to_string(),
             "a run saved with unsettled initialization values"
         );
         // The unchanged content is accepted.
@@ -553,7 +584,10 @@ mod tests {
         let mut s = saved();
         s.dirty = false;
         let (e, text) = refused(s);
-        assert_eq!(e, ContentError::SettledWithoutRun);
+        assert_eq!(
+            e,
+            ContentError::Experiment(ExperimentError::SettledWithoutRun)
+        );
         assert_eq!(text, "settled initialization values saved without a run");
     }
 

@@ -8,7 +8,8 @@
 //! non-NULL argument pointer points to what the face's C signature says, valid for the call.
 
 use super::{Boundary, Face, FaceFunc, Snapshot};
-use crate::controller_fmu::saved::{self as controller_saved, ControllerSaved};
+use crate::controller_fmu::saved::ControllerSaved;
+use crate::engine::saved::Saved;
 use crate::engine::Interface;
 use crate::ffi::{panic_text, slice, slice_mut, too_long};
 use crate::fmu_state::check::{call_state_of, check_call_state, code_of, Entered};
@@ -18,6 +19,7 @@ use crate::fmu_state::{
     StateError,
 };
 use crate::log::Category;
+use crate::model_description as md;
 use crate::unit::{Kind, Unit};
 use std::ffi::{c_char, c_void, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -545,6 +547,19 @@ fn token_of<F: Face>(kind: Kind) -> Option<&'static str> {
     }
 }
 
+/// The model of this library whose GUID (FMI 2.0) or instantiationToken (FMI 3.0) is `token`,
+/// in any face, if it is one of this library's: how a saved state names the model that wrote
+/// it ([`Expected::model_of`]).
+pub fn model_of(token: &[u8]) -> Option<&'static str> {
+    if token == md::guid().as_bytes() || token == md::fmi3::instantiation_token().as_bytes() {
+        Some(Kind::Plant.name())
+    } else if token == md::controller::guid().as_bytes() {
+        Some(Kind::Controller.name())
+    } else {
+        None
+    }
+}
+
 /// The envelope of a snapshot of face `F`.
 pub fn serialize<F: Face>(snap: &Snapshot<F>) -> Result<Vec<u8>, StateError> {
     let kind = snap.model.kind();
@@ -552,8 +567,8 @@ pub fn serialize<F: Face>(snap: &Snapshot<F>) -> Result<Vec<u8>, StateError> {
     let interface = F::IDENTITY.code(snap.model.interface());
     let call_state = code_of(F::CODED, snap.state);
     match &snap.model {
-        Unit::Plant(model) => seal(interface, call_state, model, token),
-        Unit::Controller(m) => controller_saved::seal(interface, call_state, m, token),
+        Unit::Plant(m) => seal(interface, &Saved::of(m, call_state), token),
+        Unit::Controller(m) => seal(interface, &ControllerSaved::of(m, call_state), token),
     }
 }
 
@@ -567,7 +582,7 @@ pub fn deserialize<F: Face>(
     let expected = Expected {
         guid: token_of::<F>(kind).ok_or(StateError::NotSerializable { model: kind.name() })?,
         model: kind.name(),
-        model_of: Kind::of_token,
+        model_of,
     };
     match kind {
         Kind::Plant => deserialize_plant(bytes, interface, &expected),

@@ -21,12 +21,12 @@
 //! The library serves two models, DEActuator and DEController, with the same envelope: the
 //! GUID field tells them apart (each model's GUID, or FMI 3.0 instantiationToken, is its own),
 //! and a state of one given to the other is refused by name ([`StateError::Model`]) before
-//! its payload is read. The controller's payload is its own type
-//! ([`crate::controller_fmu::saved::ControllerSaved`]), postcard like the plant's.
+//! its payload is read. The controller's payload is its own type (`ControllerSaved`, in the
+//! controller's module), postcard like the plant's; [`seal`] takes either.
 
 use super::{StateError, This};
 use crate::engine::saved::Saved;
-use crate::engine::{Interface, Model};
+use crate::engine::Interface;
 use serde::{de::DeserializeOwned, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"DEActFMU";
@@ -163,15 +163,11 @@ pub fn crc32(bytes: &[u8]) -> u32 {
     !c
 }
 
-/// The envelope of `model` in the face's call state `call_state`, for interface byte
-/// `interface`, tagged with `guid`.
-pub fn seal(
-    interface: u8,
-    call_state: u8,
-    model: &Model,
-    guid: &str,
-) -> Result<Vec<u8>, StateError> {
-    let payload = encode_payload(&Saved::of(model, call_state))?;
+/// The envelope of the content of a state (the plant's [`Saved`], DEController's), for
+/// interface byte `interface`, tagged with the GUID (or instantiationToken) `guid` of the
+/// model that saves it.
+pub fn seal<T: Serialize>(interface: u8, content: &T, guid: &str) -> Result<Vec<u8>, StateError> {
+    let payload = encode_payload(content)?;
     Ok(seal_payload(interface, &payload, guid))
 }
 
