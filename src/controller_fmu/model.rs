@@ -297,19 +297,28 @@ table_model! {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::engine::table::TableModel;
-    use crate::engine::values::Value;
-
-    fn set_meas(m: &mut ControllerModel, y: [f64; 2]) {
-        m.set(
+impl ControllerModel {
+    /// Sets the measurements delta_meas and F_int_meas of a running controller (tests).
+    pub(crate) fn set_measurements(&mut self, y: [f64; 2]) {
+        use crate::engine::table::TableModel;
+        self.set(
             &[vr::DELTA_MEAS, vr::F_INT_MEAS],
             |k| Value::Real(y[k]),
             BaseType::Real,
             Phase::Running,
         )
         .unwrap();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::table::TableModel;
+    use crate::engine::values::Value;
+
+    fn set_meas(m: &mut ControllerModel, y: [f64; 2]) {
+        m.set_measurements(y);
     }
 
     fn read(m: &mut ControllerModel, v: u32) -> f64 {

@@ -334,13 +334,9 @@ impl ControllerSaved {
                 _ => {}
             }
         }
-        check_experiment(
-            self.start_time,
-            self.stop_time,
-            self.dirty,
-            self.run.is_some(),
-        )
-        .map_err(ContentError::Experiment)?;
+        let (start, stop) = (self.start_time, self.stop_time);
+        check_experiment(start, stop, self.dirty, self.run.is_some())
+            .map_err(ContentError::Experiment)?;
         let mut m = ControllerModel::new();
         m.values = values;
         m.start_time = self.start_time;
@@ -383,9 +379,6 @@ impl ControllerModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::table::TableModel;
-    use crate::engine::Phase;
-    use crate::variables::{vr, BaseType};
 
     /// A controller after `n` steps of 1 ms with changing measurements.
     fn running(n: usize) -> ControllerModel {
@@ -394,13 +387,7 @@ mod tests {
         for k in 0..n {
             let t = k as f64 * 1e-3;
             let y = [0.004 * (7.0 * t).sin(), 0.6 * (3.0 * t).cos() - 0.2];
-            m.set(
-                &[vr::DELTA_MEAS, vr::F_INT_MEAS],
-                |i| Value::Real(y[i]),
-                BaseType::Real,
-                Phase::Running,
-            )
-            .unwrap();
+            m.set_measurements(y);
             m.do_step(t, 1e-3).unwrap();
         }
         m
@@ -444,13 +431,7 @@ mod tests {
             .enumerate()
         {
             let y = [0.004 * (5.0 * t).sin(), 2.0 * (2.0 * t).cos()];
-            m.set(
-                &[vr::DELTA_MEAS, vr::F_INT_MEAS],
-                |i| Value::Real(y[i]),
-                BaseType::Real,
-                Phase::Running,
-            )
-            .unwrap();
+            m.set_measurements(y);
             m.do_step(t, *h).unwrap();
             t += h;
             let s = ControllerSaved::of(&m, 2);

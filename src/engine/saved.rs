@@ -71,6 +71,12 @@ pub enum ContentError {
     Run(RestoreError),
 }
 
+impl From<ExperimentError> for ContentError {
+    fn from(e: ExperimentError) -> Self {
+        ContentError::Experiment(e)
+    }
+}
+
 impl std::fmt::Display for ContentError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -293,8 +299,7 @@ impl Saved {
             self.stop_time,
             self.dirty,
             self.sim.is_some(),
-        )
-        .map_err(ContentError::Experiment)?;
+        )?;
         let kind = match interface {
             Interface::CoSimulation => RunKind::Stepped { ended: failed },
             Interface::ModelExchange => RunKind::TimeSet,

@@ -617,7 +617,7 @@ fn deserialize_plant<F: Face>(
             only_ended: &[],
         },
         name: F::state_name,
-        instance: F::instance,
+        instance: F::INSTANCE,
     };
     let (state, model) = restore_check(saved, interface, &table)?;
     Ok(Snapshot {
@@ -659,7 +659,7 @@ fn deserialize_controller<F: Face>(
         },
         model_exchange: none,
         name: F::state_name,
-        instance: F::instance,
+        instance: F::INSTANCE,
     };
     let state = call_state_of(saved.call_state, &table)?;
     let model = saved.into_model().map_err(Inconsistency::Controller)?;

@@ -11,7 +11,7 @@ pub mod boundary;
 use crate::engine::model::Notice;
 use crate::engine::{CoreError, Interface, Phase};
 use crate::fmu_state::check::Entered;
-use crate::fmu_state::{HeldState, Identity, InstanceOf};
+use crate::fmu_state::{HeldState, Identity};
 use crate::log::{Category, LOG_CATEGORIES};
 use crate::unit::{Kind, Unit};
 use std::ffi::{CStr, CString};
@@ -89,11 +89,8 @@ pub trait Face: Sized + 'static {
     const INSTANCE: &'static str;
 
     /// How a message names an instance of `i`: "a Co-Simulation", "an FMI 3.0 Co-Simulation".
-    fn instance(i: Interface) -> InstanceOf {
-        InstanceOf {
-            prefix: Self::INSTANCE,
-            interface: i,
-        }
+    fn instance(i: Interface) -> String {
+        format!("{}{}", Self::INSTANCE, i.name())
     }
     /// The message of a call of `f`, a function of the other interface only.
     fn wrong_interface(f: Self::Func, i: Interface) -> String;

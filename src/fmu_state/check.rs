@@ -1,7 +1,7 @@
 //! The one compatibility check of a decoded state against the instance that restores it,
 //! over the call-state table of the instance's face.
 
-use super::{Inconsistency, InstanceOf, StateError};
+use super::{Inconsistency, StateError};
 use crate::engine::saved::Saved;
 use crate::engine::{Interface, Model};
 
@@ -26,8 +26,9 @@ pub struct CallStates<'a, S> {
     pub model_exchange: Entered<'a, S>,
     /// The state's name, for messages.
     pub name: fn(S) -> &'static str,
-    /// How a message names an instance of an interface: "a Co-Simulation".
-    pub instance: fn(Interface) -> InstanceOf,
+    /// What a message puts before an interface's name to name an instance: "a ", "an FMI
+    /// 3.0 ".
+    pub instance: &'static str,
 }
 
 /// The code of call state `s` in a payload: its index in `coded`.
@@ -68,7 +69,8 @@ pub fn check_call_state<S: Copy + PartialEq>(
     if !e.mine.contains(&state) {
         return Err(Inconsistency::NeverEntered {
             state: name,
-            instance: (table.instance)(interface),
+            prefix: table.instance,
+            interface,
         });
     }
     // A Discard (CS) or a terminate (ME) ends the run; the instance stays in the state that

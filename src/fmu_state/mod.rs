@@ -33,21 +33,6 @@ impl fmt::Display for This {
     }
 }
 
-/// How a message names an instance of a face's interface: "a Co-Simulation", "an FMI 3.0
-/// Co-Simulation".
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct InstanceOf {
-    /// What the face puts before the interface's name: "a ", "an FMI 3.0 ".
-    pub prefix: &'static str,
-    pub interface: Interface,
-}
-
-impl fmt::Display for InstanceOf {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}{}", self.prefix, self.interface.name())
-    }
-}
-
 /// Why a serialized state cannot be read, or a state cannot be serialized. Worded once, by
 /// [`fmt::Display`]; the face prefixes its function name.
 #[derive(Debug)]
@@ -99,11 +84,12 @@ pub enum Inconsistency {
     Content(ContentError),
     /// The content checks of a DEController state.
     Controller(ControllerContentError),
-    /// A call state the instance's interface never enters; `instance` names the instance's
-    /// face and interface.
+    /// A call state that an instance of `interface` never enters; `prefix` is what the face
+    /// puts before the interface's name to name an instance ("a ", "an FMI 3.0 ").
     NeverEntered {
         state: &'static str,
-        instance: InstanceOf,
+        prefix: &'static str,
+        interface: Interface,
     },
     /// A call state that contradicts the run (ended at the stroke, or not).
     RunMismatch { state: &'static str, failed: bool },
@@ -117,9 +103,14 @@ impl fmt::Display for Inconsistency {
             Inconsistency::UnknownCallState(code) => write!(f, "unknown call state {code}"),
             Inconsistency::Content(e) => e.fmt(f),
             Inconsistency::Controller(e) => e.fmt(f),
-            Inconsistency::NeverEntered { state, instance } => write!(
+            Inconsistency::NeverEntered {
+                state,
+                prefix,
+                interface,
+            } => write!(
                 f,
-                "call state {state}, which {instance} instance of this FMU never enters"
+                "call state {state}, which {prefix}{} instance of this FMU never enters",
+                interface.name()
             ),
             Inconsistency::RunMismatch { state, failed } => write!(
                 f,
