@@ -5,8 +5,8 @@
 
 use crate::engine::structure;
 use crate::model_description::{
-    self as md, causality, derivative_of, enumerations, initial, variability_name,
-    write_log_categories, write_units, xml_escape, Version, VERSION,
+    self as md, causality, derivative_of, initial, variability_name, write_log_categories,
+    write_type_definitions, write_units, xml_escape, Version, VERSION,
 };
 use crate::variables::{by_name, Causality, Var, MODEL_IDENTIFIER, VARIABLES};
 use crate::variables3::{self as v3, Var3, INDICATORS};
@@ -134,19 +134,8 @@ fn xml_with_token(token: &str) -> String {
          canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\" canHandleVariableCommunicationStepSize=\"true\"/>"
     );
     write_units(w, VARIABLES);
-    let _ = writeln!(w, "  <TypeDefinitions>");
-    for e in enumerations(VARIABLES) {
-        let _ = writeln!(w, "    <EnumerationType name=\"{}\">", e.name);
-        for (name, value, desc) in e.items {
-            let _ = writeln!(
-                w,
-                "      <Item name=\"{name}\" value=\"{value}\" description=\"{}\"/>",
-                xml_escape(desc)
-            );
-        }
-        let _ = writeln!(w, "    </EnumerationType>");
-    }
-    let _ = writeln!(w, "  </TypeDefinitions>");
+    // The plant uses enumerations: its TypeDefinitions are never empty.
+    write_type_definitions(w, VARIABLES, Version::Fmi3);
     write_log_categories(w, "fmi3");
     let _ = writeln!(w, "  <ModelVariables>");
     for var in v3::all() {

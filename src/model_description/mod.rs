@@ -239,6 +239,42 @@ pub(crate) fn enumerations(vars: &[Var]) -> impl Iterator<Item = &'static EnumTy
     })
 }
 
+/// TypeDefinitions: the enumeration types the variables of `vars` use (nothing when they use
+/// none), in the element style of `version`: an FMI 2.0 SimpleType around an Enumeration, an
+/// FMI 3.0 EnumerationType.
+pub(crate) fn write_type_definitions(w: &mut String, vars: &[Var], version: Version) {
+    let types: Vec<_> = enumerations(vars).collect();
+    if types.is_empty() {
+        return;
+    }
+    // The element that opens a type, the indent of its items, and what closes it.
+    let (open, indent, close) = match version {
+        Version::Fmi2 => (
+            "    <SimpleType name=\"{}\">\n      <Enumeration>",
+            "        ",
+            "      </Enumeration>\n    </SimpleType>",
+        ),
+        Version::Fmi3 => (
+            "    <EnumerationType name=\"{}\">",
+            "      ",
+            "    </EnumerationType>",
+        ),
+    };
+    let _ = writeln!(w, "  <TypeDefinitions>");
+    for e in types {
+        let _ = writeln!(w, "{}", open.replace("{}", e.name));
+        for (name, value, desc) in e.items {
+            let _ = writeln!(
+                w,
+                "{indent}<Item name=\"{name}\" value=\"{value}\" description=\"{}\"/>",
+                xml_escape(desc)
+            );
+        }
+        let _ = writeln!(w, "{close}");
+    }
+    let _ = writeln!(w, "  </TypeDefinitions>");
+}
+
 /// LogCategories; `fmi` names the functions in the description of logCalls ("fmi2", "fmi3").
 pub(crate) fn write_log_categories(w: &mut String, fmi: &str) {
     let _ = writeln!(w, "  <LogCategories>");
@@ -291,26 +327,7 @@ pub fn xml2(d: &Description, guid: &str) -> String {
     );
     (d.interfaces)(w);
     write_units(w, vars);
-    let types: Vec<_> = enumerations(vars).collect();
-    if !types.is_empty() {
-        let _ = writeln!(w, "  <TypeDefinitions>");
-        for e in types {
-            let _ = writeln!(
-                w,
-                "    <SimpleType name=\"{}\">\n      <Enumeration>",
-                e.name
-            );
-            for (name, value, desc) in e.items {
-                let _ = writeln!(
-                    w,
-                    "        <Item name=\"{name}\" value=\"{value}\" description=\"{}\"/>",
-                    xml_escape(desc)
-                );
-            }
-            let _ = writeln!(w, "      </Enumeration>\n    </SimpleType>");
-        }
-        let _ = writeln!(w, "  </TypeDefinitions>");
-    }
+    write_type_definitions(w, vars, Version::Fmi2);
     write_log_categories(w, "fmi2");
     let _ = writeln!(w, "  <ModelVariables>");
     for (i, v) in vars.iter().enumerate() {
