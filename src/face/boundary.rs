@@ -119,24 +119,26 @@ pub unsafe fn with_instance<I: Boundary>(
 /// and the arguments of the C signature, then `|inst, f| body`, which runs on the instance
 /// inside [`with_instance`] (NULL, state table, panic boundary) with `f` the function's
 /// [`FaceFunc`] value. The body is ordinary Rust over the instance and the importer's
-/// arguments; the SAFETY argument for those (pointers as the face's C signature declares
-/// them, valid for the call) is the one made in this module's documentation.
+/// arguments, bound as a closure outside the unsafe call of [`with_instance`]: each raw
+/// operation in it (a pointer of the C signature read or written, an unsafe helper called)
+/// has its own `unsafe` block and SAFETY note, as `deny(unsafe_op_in_unsafe_fn)` asks.
 #[macro_export]
 macro_rules! instance_fn {
     ($(#[$meta:meta])* $name:ident: $inst:ty, $func:expr,
      ($($arg:ident: $ty:ty),* $(,)?) => |$i:ident, $f:ident| $body:expr) => {
         $(#[$meta])*
         #[no_mangle]
-        #[allow(unused_unsafe, unused_variables, clippy::redundant_closure_call)]
+        #[allow(unused_variables)]
         pub unsafe extern "C" fn $name(
             c: *mut std::ffi::c_void,
             $($arg: $ty),*
         ) -> <<$inst as $crate::face::Boundary>::F as $crate::face::Face>::Status {
             let $f = $func;
-            // SAFETY: see the documentation of `face::boundary`.
-            unsafe {
-                $crate::face::boundary::with_instance::<$inst>(c, $f, |$i| $body)
-            }
+            let body = |$i: &mut $inst| $body;
+            // SAFETY: `c` is NULL or an instance of `$inst` that the face's instantiate
+            // function created and its free function has not freed (the importer's
+            // obligation, see the documentation of `face::boundary`).
+            unsafe { $crate::face::boundary::with_instance::<$inst>(c, $f, body) }
         }
     };
 }
@@ -147,7 +149,11 @@ macro_rules! instance_fn {
 macro_rules! reals_out {
     ($(#[$meta:meta])* $name:ident: $inst:ty, $func:expr, $what:literal, $expected:expr, $method:ident) => {
         $crate::instance_fn!($(#[$meta])* $name: $inst, $func, (p: *mut f64, n: usize) => |inst, f| {
-            $crate::face::boundary::reals(inst, f, p, n, $what, $expected, |i, o| i.$method(f, o))
+            let (what, expected) = ($what, $expected);
+            let fill = |i: &mut $inst, o: &mut [f64]| i.$method(f, o);
+            // SAFETY: `p` is NULL or the importer's array of `n` writable reals (the C
+            // signature).
+            unsafe { $crate::face::boundary::reals(inst, f, p, n, what, expected, fill) }
         });
     };
 }
@@ -158,7 +164,8 @@ macro_rules! reals_out {
 macro_rules! reals_in {
     ($(#[$meta:meta])* $name:ident: $inst:ty, $func:expr, $what:literal, $method:ident) => {
         $crate::instance_fn!($(#[$meta])* $name: $inst, $func, (x: *const f64, n: usize) => |inst, f| {
-            match $crate::ffi::slice(x, n) {
+            // SAFETY: `x` is NULL or the importer's array of `n` reals (the C signature).
+            match unsafe { $crate::ffi::slice(x, n) } {
                 Some(x) => inst.$method(f, x),
                 None => $crate::face::boundary::bad_array(inst, f, $what, n),
             }
@@ -166,17 +173,27 @@ macro_rules! reals_in {
     };
 }
 
-/// Defines the exports whose meaning is the same in every face: free instance, set debug
-/// logging, exit initialization mode, terminate, reset, enter event mode, enter
-/// continuous-time mode and completed integrator step. `$bool` is the face's Boolean type and
-/// `$func` its function enum, whose variants for these functions are named alike in every face
-/// (SetDebugLogging, ExitInitializationMode, Terminate, Reset, EnterEventMode,
-/// EnterContinuousTimeMode, CompletedIntegratorStep); the face gives the C names.
+/// Defines the exports whose meaning and C signature are the same in every face: free
+/// instance, set debug logging, exit initialization mode, terminate, reset, enter event mode,
+/// enter continuous-time mode, completed integrator step, and the function that takes the
+/// experiment (tolerance, start time, stop time): FMI 2.0's setup experiment, FMI 3.0's enter
+/// initialization mode. `$bool` is the face's Boolean type and `$func` its function enum,
+/// whose variants for these functions are named alike in every face (SetDebugLogging,
+/// ExitInitializationMode, Terminate, Reset, EnterEventMode, EnterContinuousTimeMode,
+/// CompletedIntegratorStep); the face gives the C names, and for the experiment its function
+/// variant and the instance method that takes `(start, Option<stop>)`.
 #[macro_export]
 macro_rules! common_exports {
     ($inst:ty, $bool:ty, $func:ident; free $free:ident, debug $debug:ident,
      exit $exit:ident, terminate $term:ident, reset $reset:ident, event $event:ident,
-     continuous $ct:ident, completed $done:ident $(,)?) => {
+     continuous $ct:ident, completed $done:ident,
+     experiment $exp:ident = $fexp:ident => $mexp:ident $(,)?) => {
+        $crate::instance_fn!(
+            #[doc = concat!(stringify!($exp), ": start time and, if defined, stop time.")]
+            $exp: $inst, $func::$fexp,
+            (_tolerance_defined: $bool, _tolerance: f64, start_time: f64, stop_time_defined: $bool, stop_time: f64)
+                => |inst, f| inst.$mexp(start_time, (stop_time_defined != 0).then_some(stop_time))
+        );
         #[doc = concat!(stringify!($free), ": frees the instance and every FMU state it still owns.")]
         #[no_mangle]
         pub unsafe extern "C" fn $free(c: *mut std::ffi::c_void) {
@@ -187,7 +204,9 @@ macro_rules! common_exports {
             #[doc = concat!(stringify!($debug), ": switches log categories (all when none is named).")]
             $debug: $inst, $func::SetDebugLogging,
             (logging_on: $bool, n: usize, categories: *const *const std::ffi::c_char) => |inst, f|
-                $crate::face::boundary::debug_logging(inst, f, logging_on != 0, n, categories)
+                // SAFETY: `categories` is NULL or the importer's array of `n` C strings, each
+                // NULL or NUL-terminated (the C signature).
+                unsafe { $crate::face::boundary::debug_logging(inst, f, logging_on != 0, n, categories) }
         );
         $crate::instance_fn!(
             #[doc = concat!(stringify!($exit), ": validates the parameters and starts the run.")]
@@ -213,8 +232,10 @@ macro_rules! common_exports {
             #[doc = concat!(stringify!($done), ": no step events here.")]
             $done: $inst, $func::CompletedIntegratorStep,
             (_no_set_prior: $bool, enter_event_mode: *mut $bool, terminate_simulation: *mut $bool)
-                => |inst, f| $crate::face::boundary::completed_integrator_step(
-                    inst, f, enter_event_mode, terminate_simulation)
+                => |inst, f|
+                // SAFETY: both pointers are NULL or point to the importer's booleans.
+                unsafe { $crate::face::boundary::completed_integrator_step(
+                    inst, f, enter_event_mode, terminate_simulation) }
         );
     };
 }
@@ -230,7 +251,8 @@ macro_rules! fmu_state_exports {
         $crate::instance_fn!(
             #[doc = concat!(stringify!($get), ": a copy of everything that determines the future.")]
             $get: $inst, $fget, (state: *mut *mut std::ffi::c_void) => |inst, f|
-                $crate::face::boundary::get_state(inst, f, state)
+                // SAFETY: `state` is NULL or points to the importer's FMU-state variable.
+                unsafe { $crate::face::boundary::get_state(inst, f, state) }
         );
         $crate::instance_fn!(
             #[doc = concat!(stringify!($set), ": restores a live state of this face.")]
@@ -240,25 +262,30 @@ macro_rules! fmu_state_exports {
         $crate::instance_fn!(
             #[doc = concat!(stringify!($free), ": frees a state this instance created.")]
             $free: $inst, $ffree, (state: *mut *mut std::ffi::c_void) => |inst, f|
-                $crate::face::boundary::free_state(inst, f, state)
+                // SAFETY: `state` is NULL or points to the importer's FMU-state variable.
+                unsafe { $crate::face::boundary::free_state(inst, f, state) }
         );
         $crate::instance_fn!(
             #[doc = concat!(stringify!($size), ": the size of the envelope of a live state.")]
             $size: $inst, $fsize, (state: *mut std::ffi::c_void, size: *mut usize) => |inst, f|
-                $crate::face::boundary::serialized_size(inst, f, state, size)
+                // SAFETY: `size` is NULL or points to the importer's size_t.
+                unsafe { $crate::face::boundary::serialized_size(inst, f, state, size) }
         );
         $crate::instance_fn!(
             #[doc = concat!(stringify!($ser), ": writes the envelope of a live state.")]
             $ser: $inst, $fser, (state: *mut std::ffi::c_void, out: *mut $byte, size: usize) => |inst, f| {
                 let size_fn = stringify!($size);
-                $crate::face::boundary::serialize_into(inst, f, state, out as *mut u8, size, size_fn)
+                // SAFETY: `out` is NULL or the importer's buffer of `size` writable bytes.
+                unsafe { $crate::face::boundary::serialize_into(inst, f, state, out as *mut u8, size, size_fn) }
             }
         );
         $crate::instance_fn!(
             #[doc = concat!(stringify!($de), ": checks an envelope and makes it a live state.")]
             $de: $inst, $fde,
             (bytes: *const $byte, size: usize, state: *mut *mut std::ffi::c_void) => |inst, f|
-                $crate::face::boundary::deserialize_from(inst, f, bytes as *const u8, size, state)
+                // SAFETY: `bytes` is NULL or the importer's `size` readable bytes, `state` NULL
+                // or its FMU-state variable.
+                unsafe { $crate::face::boundary::deserialize_from(inst, f, bytes as *const u8, size, state) }
         );
     };
 }

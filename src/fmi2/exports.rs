@@ -161,21 +161,9 @@ ffi_fn! {
 }
 
 common_exports!(Instance, Fmi2Boolean, Func; free fmi2FreeInstance, debug fmi2SetDebugLogging,
-    exit fmi2ExitInitializationMode, terminate fmi2Terminate, reset fmi2Reset,
-    event fmi2EnterEventMode, continuous fmi2EnterContinuousTimeMode,
-    completed fmi2CompletedIntegratorStep);
-
-instance_fn!(
-    /// fmi2SetupExperiment: start time and, if defined, stop time.
-    fmi2SetupExperiment: Instance, Func::SetupExperiment,
-    (
-        _tolerance_defined: Fmi2Boolean,
-        _tolerance: f64,
-        start_time: f64,
-        stop_time_defined: Fmi2Boolean,
-        stop_time: f64,
-    ) => |inst, f| inst.setup_experiment(start_time, (stop_time_defined != 0).then_some(stop_time))
-);
+    exit fmi2ExitInitializationMode, terminate fmi2Terminate, reset fmi2Reset, event fmi2EnterEventMode,
+    continuous fmi2EnterContinuousTimeMode, completed fmi2CompletedIntegratorStep,
+    experiment fmi2SetupExperiment = SetupExperiment => setup_experiment);
 
 instance_fn!(
     /// fmi2EnterInitializationMode.
@@ -183,47 +171,49 @@ instance_fn!(
     () => |inst, f| inst.enter_initialization_mode()
 );
 
+/// The value references and the output array of a getter, or the refusal of a NULL array.
+///
+/// # Safety
+/// `vr` and `value` are NULL or point to `n` elements, `value` writable, for `'a`.
+unsafe fn get_arrays<'a, T>(
+    inst: &Instance,
+    f: Func,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    value: *mut T,
+) -> Result<(&'a [u32], &'a mut [T]), Status> {
+    // SAFETY: the caller's contract.
+    match unsafe { (slice(vr, n), slice_mut(value, n)) } {
+        (Some(vrs), Some(out)) => Ok((vrs, out)),
+        _ => Err(bad_array(inst, f, "vr or value", n)),
+    }
+}
+
 macro_rules! getter {
     ($name:ident, $func:expr, $t:ty, $base:expr, |$inst:ident, $i:ident| $read:expr) => {
-        /// Reads variables of one base type by value reference.
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(
-            c: Fmi2Component,
-            vr: *const Fmi2ValueReference,
-            n: usize,
-            value: *mut $t,
-        ) -> Status {
-            // SAFETY: the importer's component and arrays of n elements.
-            unsafe {
-                boundary::with_instance::<Instance>(c, $func, |inst| {
-                    let (Some(vrs), Some(out)) = (slice(vr, n), slice_mut(value, n)) else {
-                        return bad_array(inst, $func, "vr or value", n);
-                    };
-                    inst.get($func, vrs, out, $base, |$inst, $i| $read)
-                })
+        instance_fn!(
+            /// Reads variables of one base type by value reference.
+            $name: Instance, $func, (vr: *const Fmi2ValueReference, n: usize, value: *mut $t) => |inst, f| {
+                // SAFETY: `vr` and `value` are NULL or the importer's arrays of `n` elements.
+                match unsafe { get_arrays(inst, f, vr, n, value) } {
+                    Ok((vrs, out)) => inst.get(f, vrs, out, $base, |$inst, $i| $read),
+                    Err(s) => s,
+                }
             }
-        }
+        );
     };
 }
 
-/// fmi2GetReal: reads Real variables by value reference ([`Instance::get_reals`]).
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetReal(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    n: usize,
-    value: *mut f64,
-) -> Status {
-    // SAFETY: the importer's component and arrays of n elements.
-    unsafe {
-        boundary::with_instance::<Instance>(c, Func::GetReal, |inst| {
-            let (Some(vrs), Some(out)) = (slice(vr, n), slice_mut(value, n)) else {
-                return bad_array(inst, Func::GetReal, "vr or value", n);
-            };
-            inst.get_reals(vrs, out)
-        })
+instance_fn!(
+    /// fmi2GetReal: reads Real variables by value reference ([`Instance::get_reals`]).
+    fmi2GetReal: Instance, Func::GetReal, (vr: *const Fmi2ValueReference, n: usize, value: *mut f64) => |inst, f| {
+        // SAFETY: `vr` and `value` are NULL or the importer's arrays of `n` elements.
+        match unsafe { get_arrays(inst, f, vr, n, value) } {
+            Ok((vrs, out)) => inst.get_reals(vrs, out),
+            Err(s) => s,
+        }
     }
-}
+);
 getter!(
     fmi2GetInteger,
     Func::GetInteger,
@@ -248,32 +238,16 @@ getter!(
 
 macro_rules! setter {
     ($name:ident, $func:expr, $t:ty, $base:expr, |$x:ident| $conv:expr) => {
-        /// Writes variables of one base type by value reference, all checked first.
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(
-            c: Fmi2Component,
-            vr: *const Fmi2ValueReference,
-            n: usize,
-            value: *const $t,
-        ) -> Status {
-            // SAFETY: the importer's component and arrays of n elements.
-            unsafe {
-                boundary::with_instance::<Instance>(c, $func, |inst| {
-                    let (Some(vrs), Some(vals)) = (slice(vr, n), slice(value, n)) else {
-                        return bad_array(inst, $func, "vr or value", n);
-                    };
-                    inst.set(
-                        $func,
-                        vrs,
-                        |k| {
-                            let $x = vals[k];
-                            $conv
-                        },
-                        $base,
-                    )
-                })
+        instance_fn!(
+            /// Writes variables of one base type by value reference, all checked first.
+            $name: Instance, $func, (vr: *const Fmi2ValueReference, n: usize, value: *const $t) => |inst, f| {
+                // SAFETY: `vr` and `value` are NULL or the importer's arrays of `n` elements.
+                let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n) }, unsafe { slice(value, n) }) else {
+                    return bad_array(inst, f, "vr or value", n);
+                };
+                inst.set(f, vrs, |k| { let $x = vals[k]; $conv }, $base)
             }
-        }
+        );
     };
 }
 
@@ -299,7 +273,8 @@ instance_fn!(
     /// fmi2SetString: copies the strings, all checked first.
     fmi2SetString: Instance, Func::SetString,
     (vr: *const Fmi2ValueReference, n: usize, value: *const Fmi2String) => |inst, f| {
-        let (Some(vrs), Some(vals)) = (slice(vr, n), slice(value, n)) else {
+        // SAFETY: `vr` and `value` are NULL or the importer's arrays of `n` elements.
+        let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n) }, unsafe { slice(value, n) }) else {
             return bad_array(inst, Func::SetString, "vr or value", n);
         };
         let mut strings = Vec::with_capacity(n);
@@ -307,8 +282,8 @@ instance_fn!(
             if p.is_null() {
                 return null_arg(inst, Func::SetString, "a string value");
             }
-            // SAFETY: NUL-terminated strings from the importer.
-            strings.push((CStr::from_ptr(p)).to_owned());
+            // SAFETY: a non-NULL string of the importer's array, NUL-terminated.
+            strings.push(unsafe { CStr::from_ptr(p) }.to_owned());
         }
         inst.set_strings(vrs, &strings)
     }
@@ -323,8 +298,9 @@ instance_fn!(
         order: *const Fmi2Integer,
         value: *const f64,
     ) => |inst, f| {
+        // SAFETY: `vr`, `order` and `value` are NULL or the importer's arrays of `n` elements.
         let (Some(vrs), Some(orders), Some(vals)) =
-            (slice(vr, n), slice(order, n), slice(value, n))
+            (unsafe { (slice(vr, n), slice(order, n), slice(value, n)) })
         else {
             return bad_array(inst, f, "vr, order or value", n);
         };
@@ -341,8 +317,10 @@ instance_fn!(
         order: *const Fmi2Integer,
         value: *mut f64,
     ) => |inst, f| {
+        // SAFETY: `vr`, `order` and `value` are NULL or the importer's arrays of `n` elements,
+        // `value` writable.
         let (Some(vrs), Some(orders), Some(out)) =
-            (slice(vr, n), slice(order, n), slice_mut(value, n))
+            (unsafe { (slice(vr, n), slice(order, n), slice_mut(value, n)) })
         else {
             return bad_array(inst, f, "vr, order or value", n);
         };
@@ -368,15 +346,10 @@ instance_fn!(
         dv_unknown: *mut f64,
     ) => |inst, f| {
         let what = "vUnknown_ref, vKnown_ref, dvKnown or dvUnknown";
-        let (unknown, known) = ((unknown, n_unknown), (known, n_known));
-        let (dv_known, dv_unknown) = ((dv_known, n_known), (dv_unknown, n_unknown));
-        let (u, k, dk, du) =
-            match boundary::directional_arrays(inst, f, what, unknown, known, dv_known, dv_unknown) {
-                Ok(arrays) => arrays,
-                Err(s) => return s,
-            };
-        match inst.model_exchange_only(f, "providesDirectionalDerivative") {
-            Ok(()) => inst.directional(f, u, k, dk, du),
+        // SAFETY: each pointer is NULL or the importer's array, dvKnown of one element per
+        // known, dvUnknown (writable) of one per unknown.
+        match unsafe { boundary::directional_arrays(inst, f, what, (unknown, n_unknown), (known, n_known), (dv_known, n_known), (dv_unknown, n_unknown)) } {
+            Ok(arrays) => inst.directional_derivative(arrays),
             Err(s) => s,
         }
     }
@@ -408,8 +381,8 @@ instance_fn!(
         }
         match kind {
             FMI2_DO_STEP_STATUS => {
-                // SAFETY: non-NULL pointer to an fmi2Status.
-                (*value = inst.last_step_status() as c_int);
+                // SAFETY: a non-NULL pointer to the importer's fmi2Status.
+                unsafe { *value = inst.last_step_status() as c_int };
                 Status::Ok
             }
             _ => status_kind_mismatch(inst, Func::GetStatus, kind, "fmi2DoStepStatus"),
@@ -441,8 +414,8 @@ instance_fn!(
         }
         match kind {
             FMI2_LAST_SUCCESSFUL_TIME => {
-                // SAFETY: non-NULL pointer to a double.
-                (*value = inst.last_successful_time());
+                // SAFETY: a non-NULL pointer to the importer's fmi2Real.
+                unsafe { *value = inst.last_successful_time() };
                 Status::Ok
             }
             _ => {
@@ -472,12 +445,9 @@ instance_fn!(
         }
         match kind {
             FMI2_TERMINATED => {
-                // SAFETY: non-NULL pointer to an fmi2Boolean.
-                *value = if inst.terminated() {
-                    FMI2_TRUE
-                } else {
-                    FMI2_FALSE
-                };
+                let terminated = if inst.terminated() { FMI2_TRUE } else { FMI2_FALSE };
+                // SAFETY: a non-NULL pointer to the importer's fmi2Boolean.
+                unsafe { *value = terminated };
                 Status::Ok
             }
             _ => status_kind_mismatch(inst, Func::GetBooleanStatus, kind, "fmi2Terminated"),
@@ -510,7 +480,7 @@ instance_fn!(
             return null_arg(inst, f, "fmi2EventInfo");
         }
         // SAFETY: a non-NULL pointer to the importer's fmi2EventInfo.
-        let info = &mut *info;
+        let info = unsafe { &mut *info };
         inst.new_discrete_states(info)
     }
 );

@@ -9,6 +9,7 @@ use super::types::{FMI2_FALSE, FMI2_TRUE};
 use crate::engine::error::StepError;
 use crate::engine::values::{Value, Values};
 use crate::engine::{CoreError, Interface, Phase};
+use crate::face::boundary::DirectionalArrays;
 use crate::face::{Boundary, Core, Face};
 use crate::fmu_state::check::Entered;
 use crate::fmu_state::Identity;
@@ -265,6 +266,16 @@ impl Instance {
     }
 
     // ---- Model Exchange ----
+
+    /// fmi2GetDirectionalDerivative (Model Exchange only): `dvUnknown = J dvKnown`, exact.
+    pub fn directional_derivative(&mut self, arrays: DirectionalArrays<'_>) -> Status {
+        let f = Func::GetDirectionalDerivative;
+        let (unknowns, knowns, dv_known, dv_unknown) = arrays;
+        match self.model_exchange_only(f, "providesDirectionalDerivative") {
+            Ok(()) => self.directional(f, unknowns, knowns, dv_known, dv_unknown),
+            Err(s) => s,
+        }
+    }
 
     /// fmi2NewDiscreteStates: the stroke check, the samples and ticks due now, and the next
     /// time event.

@@ -206,27 +206,11 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     }
 }
 
+// FMI 3.0 takes the experiment as it enters initialization mode.
 common_exports!(Instance, Fmi3Boolean, Func; free fmi3FreeInstance, debug fmi3SetDebugLogging,
-    exit fmi3ExitInitializationMode, terminate fmi3Terminate, reset fmi3Reset,
-    event fmi3EnterEventMode, continuous fmi3EnterContinuousTimeMode,
-    completed fmi3CompletedIntegratorStep);
-
-instance_fn!(
-    /// fmi3EnterInitializationMode: start time and, if defined, stop time.
-    fmi3EnterInitializationMode: Instance, Func::EnterInitializationMode,
-    (
-        _tolerance_defined: Fmi3Boolean,
-        _tolerance: f64,
-        start_time: f64,
-        stop_time_defined: Fmi3Boolean,
-        stop_time: f64,
-    ) => |inst, f| {
-        inst.enter_initialization_mode(
-            start_time,
-            (stop_time_defined != 0).then_some(stop_time),
-        )
-    }
-);
+    exit fmi3ExitInitializationMode, terminate fmi3Terminate, reset fmi3Reset, event fmi3EnterEventMode,
+    continuous fmi3EnterContinuousTimeMode, completed fmi3CompletedIntegratorStep,
+    experiment fmi3EnterInitializationMode = EnterInitializationMode => enter_initialization_mode);
 
 /// `time` and the event indicators, the Float64 variables the engine does not hold.
 fn special_float64(m: &mut Unit, v: &Var3, phase: Phase) -> Result<f64, crate::engine::CoreError> {
@@ -246,27 +230,18 @@ fn no_special<T>(_: &mut Unit, _: &Var3, _: Phase) -> Result<T, crate::engine::C
 
 macro_rules! getter {
     ($name:ident, $t:ty, $ty:expr, |$s:ident, $i:ident| $read:expr, $special:expr) => {
-        /// Reads variables of one type by value reference (arrays as all their elements).
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(
-            c: Fmi3Instance,
-            vr: *const Fmi3ValueReference,
-            n_vr: usize,
-            values: *mut $t,
-            n_values: usize,
-        ) -> Status {
-            let f = Func::Get(stringify!($name));
-            // SAFETY: the importer's instance and arrays of n_vr and n_values elements.
-            unsafe {
-                boundary::with_instance::<Instance>(c, f, |inst| {
-                    let (Some(vrs), Some(out)) = (slice(vr, n_vr), slice_mut(values, n_values))
-                    else {
-                        return bad_array(inst, f, "valueReferences or values", n_vr.max(n_values));
-                    };
-                    inst.get(f, $ty, vrs, out, |$s, $i| $read, $special)
-                })
+        instance_fn!(
+            /// Reads variables of one type by value reference (arrays as all their elements).
+            $name: Instance, Func::Get(stringify!($name)),
+            (vr: *const Fmi3ValueReference, n_vr: usize, values: *mut $t, n_values: usize) => |inst, f| {
+                // SAFETY: `vr` and `values` are NULL or the importer's arrays of `n_vr` and
+                // `n_values` elements, `values` writable.
+                let (Some(vrs), Some(out)) = (unsafe { slice(vr, n_vr) }, unsafe { slice_mut(values, n_values) }) else {
+                    return bad_array(inst, f, "valueReferences or values", n_vr.max(n_values));
+                };
+                inst.get(f, $ty, vrs, out, |$s, $i| $read, $special)
             }
-        }
+        );
     };
 }
 
@@ -308,29 +283,18 @@ getter!(
 
 macro_rules! setter {
     ($name:ident, $t:ty, $ty:expr, |$x:ident| $conv:expr) => {
-        /// Writes variables of one type by value reference, all checked first.
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(
-            c: Fmi3Instance,
-            vr: *const Fmi3ValueReference,
-            n_vr: usize,
-            values: *const $t,
-            n_values: usize,
-        ) -> Status {
-            let f = Func::Set(stringify!($name));
-            // SAFETY: the importer's instance and arrays of n_vr and n_values elements.
-            unsafe {
-                boundary::with_instance::<Instance>(c, f, |inst| {
-                    let (Some(vrs), Some(vals)) = (slice(vr, n_vr), slice(values, n_values)) else {
-                        return bad_array(inst, f, "valueReferences or values", n_vr.max(n_values));
-                    };
-                    inst.set(f, $ty, vrs, vals.len(), |k| {
-                        let $x = vals[k];
-                        $conv
-                    })
-                })
+        instance_fn!(
+            /// Writes variables of one type by value reference, all checked first.
+            $name: Instance, Func::Set(stringify!($name)),
+            (vr: *const Fmi3ValueReference, n_vr: usize, values: *const $t, n_values: usize) => |inst, f| {
+                // SAFETY: `vr` and `values` are NULL or the importer's arrays of `n_vr` and
+                // `n_values` elements.
+                let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n_vr) }, unsafe { slice(values, n_values) }) else {
+                    return bad_array(inst, f, "valueReferences or values", n_vr.max(n_values));
+                };
+                inst.set(f, $ty, vrs, vals.len(), |k| { let $x = vals[k]; $conv })
             }
-        }
+        );
     };
 }
 
@@ -356,12 +320,15 @@ instance_fn!(
         values: *const Fmi3String,
         n_values: usize,
     ) => |inst, f| {
-        let (Some(vrs), Some(vals)) = (slice(vr, n_vr), slice(values, n_values)) else {
+        // SAFETY: `vr` and `values` are NULL or the importer's arrays of `n_vr` and
+        // `n_values` elements.
+        let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n_vr) }, unsafe { slice(values, n_values) }) else {
             return bad_array(inst, f, "valueReferences or values", n_vr.max(n_values));
         };
         let mut strings = Vec::with_capacity(vals.len());
         for &p in vals {
-            match string(p) {
+            // SAFETY: a string of the importer's array: NULL or NUL-terminated.
+            match unsafe { string(p) } {
                 Some(s) => strings.push(s),
                 None => return null_arg(inst, f, "a string value"),
             }
@@ -388,8 +355,10 @@ macro_rules! no_variables_of_type {
             } else {
                 Func::Set(stringify!($name))
             };
-            // SAFETY: the importer's instance and value references.
-            unsafe { boundary::with_instance::<Instance>(c, f, |inst| refuse_type(inst, f, vr, n_vr, n_values)) }
+            // SAFETY: `vr` is NULL or the importer's array of `n_vr` value references.
+            let body = |inst: &mut Instance| unsafe { refuse_type(inst, f, vr, n_vr, n_values) };
+            // SAFETY: `c` is NULL or the importer's live instance (see `face::boundary`).
+            unsafe { boundary::with_instance::<Instance>(c, f, body) }
         }
     };
 }
@@ -447,7 +416,9 @@ instance_fn!(
         _sizes: *mut usize,
         _values: *mut Fmi3Binary,
         n_values: usize,
-    ) => |inst, f| refuse_type(inst, f, vr, n_vr, n_values)
+    ) => |inst, f|
+        // SAFETY: `vr` is NULL or the importer's array of `n_vr` value references.
+        unsafe { refuse_type(inst, f, vr, n_vr, n_values) }
 );
 
 instance_fn!(
@@ -459,7 +430,9 @@ instance_fn!(
         _sizes: *const usize,
         _values: *const Fmi3Binary,
         n_values: usize,
-    ) => |inst, f| refuse_type(inst, f, vr, n_vr, n_values)
+    ) => |inst, f|
+        // SAFETY: `vr` is NULL or the importer's array of `n_vr` value references.
+        unsafe { refuse_type(inst, f, vr, n_vr, n_values) }
 );
 
 instance_fn!(
@@ -469,7 +442,9 @@ instance_fn!(
         vr: *const Fmi3ValueReference,
         n_vr: usize,
         _values: *mut Fmi3Clock,
-    ) => |inst, f| refuse_type(inst, f, vr, n_vr, 0)
+    ) => |inst, f|
+        // SAFETY: `vr` is NULL or the importer's array of `n_vr` value references.
+        unsafe { refuse_type(inst, f, vr, n_vr, 0) }
 );
 
 instance_fn!(
@@ -479,18 +454,19 @@ instance_fn!(
         vr: *const Fmi3ValueReference,
         n_vr: usize,
         _values: *const Fmi3Clock,
-    ) => |inst, f| refuse_type(inst, f, vr, n_vr, 0)
+    ) => |inst, f|
+        // SAFETY: `vr` is NULL or the importer's array of `n_vr` value references.
+        unsafe { refuse_type(inst, f, vr, n_vr, 0) }
 );
 
 /// A function of a capability this FMU does not offer: fmi3Error naming the capability.
 unsafe fn not_offered(c: Fmi3Instance, name: &'static str, capability: &str) -> Status {
     let f = Func::NotOffered(name);
-    // SAFETY: the importer's instance.
-    unsafe {
-        boundary::with_instance::<Instance>(c, f, |inst| {
-            inst.error(&format!("{name}: not offered by this FMU ({capability})"))
-        })
-    }
+    let body = |inst: &mut Instance| {
+        inst.error(&format!("{name}: not offered by this FMU ({capability})"))
+    };
+    // SAFETY: `c` is NULL or the importer's live instance (see `face::boundary`).
+    unsafe { boundary::with_instance::<Instance>(c, f, body) }
 }
 
 /// fmi3GetNumberOfVariableDependencies: not offered (providesPerElementDependencies = false).
@@ -642,15 +618,11 @@ instance_fn!(
         sensitivity: *mut f64,
         n_sensitivity: usize,
     ) => |inst, f| {
-        let what = "unknowns, knowns, seed or sensitivity";
-        let (unknowns, knowns) = ((unknowns, n_unknowns), (knowns, n_knowns));
-        let (seed, sensitivity) = ((seed, n_seed), (sensitivity, n_sensitivity));
-        let (u, k, s, out) =
-            match boundary::directional_arrays(inst, f, what, unknowns, knowns, seed, sensitivity) {
-                Ok(arrays) => arrays,
-                Err(s) => return s,
-            };
-        inst.directional_derivative(u, k, s, out)
+        let (what, seed, sensitivity) = ("unknowns, knowns, seed or sensitivity", (seed, n_seed), (sensitivity, n_sensitivity));
+        // SAFETY: each pointer is NULL or the importer's array of as many elements as its
+        // length says, the sensitivity writable.
+        let arrays = unsafe { boundary::directional_arrays(inst, f, what, (unknowns, n_unknowns), (knowns, n_knowns), seed, sensitivity) };
+        arrays.map_or_else(|s| s, |(u, k, s, out)| inst.directional_derivative(u, k, s, out))
     }
 );
 
@@ -664,11 +636,11 @@ instance_fn!(
         values: *mut f64,
         n_values: usize,
     ) => |inst, f| {
-        let (Some(vrs), Some(ord), Some(out)) = (
-            slice(vr, n_vr),
-            slice(orders, n_vr),
-            slice_mut(values, n_values),
-        ) else {
+        // SAFETY: `vr` and `orders` are NULL or the importer's arrays of `n_vr` elements,
+        // `values` NULL or its writable array of `n_values`.
+        let (Some(vrs), Some(ord), Some(out)) =
+            (unsafe { (slice(vr, n_vr), slice(orders, n_vr), slice_mut(values, n_values)) })
+        else {
             return bad_array(
                 inst,
                 f,
@@ -718,10 +690,13 @@ instance_fn!(
             last_successful_time: t,
         };
         let s = inst.do_step(t, h, &mut r);
-        put(event_handling_needed, FMI3_FALSE);
-        put(terminate_simulation, r.terminate as Fmi3Boolean);
-        put(early_return, r.early_return as Fmi3Boolean);
-        put(last_successful_time, r.last_successful_time);
+        // SAFETY: pointers to the importer's variables (checked non-NULL above).
+        unsafe {
+            put(event_handling_needed, FMI3_FALSE);
+            put(terminate_simulation, r.terminate as Fmi3Boolean);
+            put(early_return, r.early_return as Fmi3Boolean);
+            put(last_successful_time, r.last_successful_time);
+        }
         s
     }
 );
@@ -751,15 +726,16 @@ instance_fn!(
         }
         let mut u = DiscreteUpdate::default();
         let s = inst.update_discrete_states(&mut u);
-        put(discrete_states_need_update, FMI3_FALSE);
-        put(terminate_simulation, u.terminate as Fmi3Boolean);
-        put(nominals_changed, FMI3_FALSE);
-        put(values_changed, FMI3_FALSE);
-        put(
-            next_event_time_defined,
-            u.next_event_time.is_some() as Fmi3Boolean,
-        );
-        put(next_event_time, u.next_event_time.unwrap_or(0.0));
+        let defined = u.next_event_time.is_some() as Fmi3Boolean;
+        // SAFETY: pointers to the importer's variables (checked non-NULL above).
+        unsafe {
+            put(discrete_states_need_update, FMI3_FALSE);
+            put(terminate_simulation, u.terminate as Fmi3Boolean);
+            put(nominals_changed, FMI3_FALSE);
+            put(values_changed, FMI3_FALSE);
+            put(next_event_time_defined, defined);
+            put(next_event_time, u.next_event_time.unwrap_or(0.0));
+        }
         s
     }
 );
@@ -792,16 +768,16 @@ reals_out!(
 /// Writes a count through the importer's pointer.
 unsafe fn number_of(c: Fmi3Instance, name: &'static str, p: *mut usize, n: usize) -> Status {
     let f = Func::GetNumberOf(name);
-    // SAFETY: the importer's instance and pointer.
-    unsafe {
-        boundary::with_instance::<Instance>(c, f, |inst| {
-            if p.is_null() {
-                return null_arg(inst, f, "the count");
-            }
-            put(p, n);
-            Status::Ok
-        })
-    }
+    let body = |inst: &mut Instance| {
+        if p.is_null() {
+            return null_arg(inst, f, "the count");
+        }
+        // SAFETY: a non-NULL pointer to the importer's size_t.
+        unsafe { put(p, n) };
+        Status::Ok
+    };
+    // SAFETY: `c` is NULL or the importer's live instance (see `face::boundary`).
+    unsafe { boundary::with_instance::<Instance>(c, f, body) }
 }
 
 /// fmi3GetNumberOfEventIndicators: 2.
