@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::Fmu;
+use common::{deserialize, free_state, get_state, serialize, Fmu};
 use de_actuator::controller_fmu::saved::{ControllerSaved, SavedValue};
 use de_actuator::controller_fmu::variables as cvars;
 use de_actuator::fmi2::exports::*;
@@ -203,40 +203,6 @@ fn run(f: &Fmu, k0: usize, k1: usize) -> Vec<Vec<u64>> {
         rows.push(outputs(f));
     }
     rows
-}
-
-fn get_state(f: &Fmu) -> Fmi2FmuState {
-    let mut s: Fmi2FmuState = ptr::null_mut();
-    assert_eq!(unsafe { fmi2GetFMUstate(f.c, &mut s) }, Status::Ok);
-    s
-}
-
-fn serialize(f: &Fmu, s: Fmi2FmuState) -> Vec<u8> {
-    let mut n = 0;
-    assert_eq!(
-        unsafe { fmi2SerializedFMUstateSize(f.c, s, &mut n) },
-        Status::Ok,
-        "{:?}",
-        f.messages()
-    );
-    let mut bytes = vec![0u8; n];
-    assert_eq!(
-        unsafe { fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr() as *mut Fmi2Byte, n) },
-        Status::Ok
-    );
-    bytes
-}
-
-fn deserialize(f: &Fmu, bytes: &[u8]) -> (Status, Fmi2FmuState) {
-    let mut s: Fmi2FmuState = ptr::null_mut();
-    let st = unsafe {
-        fmi2DeSerializeFMUstate(f.c, bytes.as_ptr() as *const Fmi2Byte, bytes.len(), &mut s)
-    };
-    (st, s)
-}
-
-fn free_state(f: &Fmu, mut s: Fmi2FmuState) {
-    assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut s) }, Status::Ok);
 }
 
 /// The serialized bytes of the instance's current state.

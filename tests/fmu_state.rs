@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{vr, Fmu};
+use common::{deserialize, free_state, get_state, serialize, vr, Fmu};
 use de_actuator::fmi2::exports::*;
 use de_actuator::fmi2::types::*;
 use de_actuator::fmu_state::{crc32, FORMAT_VERSION, MAGIC};
@@ -42,40 +42,6 @@ fn run(f: &Fmu, t0: f64, t1: f64, h: f64, inputs: &dyn Fn(&Fmu, f64)) -> Vec<Vec
         rows.push(outputs(f));
     }
     rows
-}
-
-fn get_state(f: &Fmu) -> Fmi2FmuState {
-    let mut s: Fmi2FmuState = ptr::null_mut();
-    assert_eq!(unsafe { fmi2GetFMUstate(f.c, &mut s) }, Status::Ok);
-    assert!(!s.is_null());
-    s
-}
-
-fn serialize(f: &Fmu, s: Fmi2FmuState) -> Vec<u8> {
-    let mut n = 0;
-    assert_eq!(
-        unsafe { fmi2SerializedFMUstateSize(f.c, s, &mut n) },
-        Status::Ok
-    );
-    let mut bytes = vec![0u8; n];
-    assert_eq!(
-        unsafe { fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr() as *mut Fmi2Byte, n) },
-        Status::Ok
-    );
-    bytes
-}
-
-fn deserialize(f: &Fmu, bytes: &[u8]) -> (Status, Fmi2FmuState) {
-    let mut s: Fmi2FmuState = ptr::null_mut();
-    let st = unsafe {
-        fmi2DeSerializeFMUstate(f.c, bytes.as_ptr() as *const Fmi2Byte, bytes.len(), &mut s)
-    };
-    (st, s)
-}
-
-fn free_state(f: &Fmu, mut s: Fmi2FmuState) {
-    assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut s) }, Status::Ok);
-    assert!(s.is_null());
 }
 
 struct Case {

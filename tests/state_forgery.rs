@@ -4,7 +4,7 @@
 //! checks that the mirror re-encodes a real state byte for byte.
 mod common;
 
-use common::Fmu;
+use common::{deserialize, get_state, serialize, Fmu};
 use de_actuator::fmi2::exports::*;
 use de_actuator::fmi2::types::*;
 use de_actuator::fmu_state::crc32;
@@ -83,30 +83,6 @@ fn encode(head: &[u8], s: &Saved) -> Vec<u8> {
     envelope(head, &postcard::to_allocvec(s).unwrap())
 }
 
-fn get_state(f: &Fmu) -> Fmi2FmuState {
-    let mut s: Fmi2FmuState = ptr::null_mut();
-    assert_eq!(unsafe { fmi2GetFMUstate(f.c, &mut s) }, Status::Ok);
-    s
-}
-fn serialize(f: &Fmu, s: Fmi2FmuState) -> Vec<u8> {
-    let mut n = 0;
-    assert_eq!(
-        unsafe { fmi2SerializedFMUstateSize(f.c, s, &mut n) },
-        Status::Ok
-    );
-    let mut b = vec![0u8; n];
-    assert_eq!(
-        unsafe { fmi2SerializeFMUstate(f.c, s, b.as_mut_ptr() as *mut Fmi2Byte, n) },
-        Status::Ok
-    );
-    b
-}
-fn deser(f: &Fmu, b: &[u8]) -> (Status, Fmi2FmuState) {
-    let mut s: Fmi2FmuState = ptr::null_mut();
-    let st =
-        unsafe { fmi2DeSerializeFMUstate(f.c, b.as_ptr() as *const Fmi2Byte, b.len(), &mut s) };
-    (st, s)
-}
 fn set_state(f: &Fmu, s: Fmi2FmuState) -> Status {
     unsafe { fmi2SetFMUstate(f.c, s) }
 }
@@ -128,7 +104,7 @@ fn ri(name: &str) -> usize {
 /// DeSerialize's status and the last log message, on a fresh instance.
 fn refused(b: &[u8]) -> String {
     let f = Fmu::new();
-    let (st, s) = deser(&f, b);
+    let (st, s) = deserialize(&f, b);
     assert_eq!(st, Status::Error, "accepted");
     assert!(s.is_null());
     f.last_message()
@@ -431,7 +407,7 @@ fn calculated_parameters_are_recomputed() {
     s.reals[ri("qlv.c2")] = -999.0;
     s.reals[ri("controller.L[1,1]")] = 1.0;
     let f = Fmu::new();
-    let (st, p) = deser(&f, &encode(&h, &s));
+    let (st, p) = deserialize(&f, &encode(&h, &s));
     assert_eq!(st, Status::Ok);
     assert_eq!(set_state(&f, p), Status::Ok);
     let fresh = Fmu::started(&[], &[]);
@@ -448,14 +424,14 @@ fn every_produced_state_round_trips() {
     assert!(!f.real("delta_ddot").is_finite() || f.real("delta_ddot").abs() > 1e290);
     let b = serialize(&f, get_state(&f));
     let probe = Fmu::new();
-    let (st, _) = deser(&probe, &b);
+    let (st, _) = deserialize(&probe, &b);
     assert_eq!(st, Status::Ok, "{:?}", probe.messages());
     let g = Fmu::open_loop(&[], &[("motion.mode", 3)]);
     g.set_real("F_ext_in", 1e308);
     assert_eq!(g.step(0.0, 1e-3), Status::Discard);
     let b = serialize(&g, get_state(&g));
     let h = Fmu::new();
-    let (st, p) = deser(&h, &b);
+    let (st, p) = deserialize(&h, &b);
     assert_eq!(st, Status::Ok, "{:?}", h.messages());
     assert_eq!(set_state(&h, p), Status::Ok);
     assert_eq!(h.step(0.0, 1e-3), Status::Error); // stepFailed, as saved
@@ -534,7 +510,12 @@ fn an_overflowing_run_is_discarded_and_round_trips() {
     }
     let b = serialize(&f, get_state(&f));
     let probe = Fmu::new();
-    assert_eq!(deser(&probe, &b).0, Status::Ok, "{:?}", probe.messages());
+    assert_eq!(
+        deserialize(&probe, &b).0,
+        Status::Ok,
+        "{:?}",
+        probe.messages()
+    );
     // A force that stops the step where it began with finite outputs: they are written, the
     // outputs at that time with the input the step integrated (F_int = F_ext_in).
     let f = Fmu::open_loop(&[], &[("motion.mode", 3)]);

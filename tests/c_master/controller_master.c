@@ -403,7 +403,7 @@ int main(int argc, char **argv) {
                               "another instance reproduces the run bit for bit; corrupted bytes are refused (2.1.8)");
     R_MEMORY = rule("C10", "memory callbacks: never called with canNotUseMemoryManagementFunctions = true, NULL ones "
                            "accepted, nothing left allocated (2.1.5, 4.3.1)");
-    log_rule = R_LOG;
+    log_rules_all(R_LOG);
     R_FMUCHECK = rule("C11", "the Co-Simulation loop of FMUComplianceChecker 2.0 (start values, fixed steps of "
                              "stopTime / 500) runs the DefaultExperiment with every step fmi2OK and no message of "
                              "status fmi2Warning or worse");

@@ -1,8 +1,8 @@
 /*
- * What the strict masters for Model Exchange, FMI 3.0 and DEController.fmu share
- * (me_master.c, fmi3_master.c, controller_master.c; the Co-Simulation master strict_master.c
- * is self-contained): the rule registry and its report, the loader (dlopen, or LoadLibrary
- * under Windows), the reading of modelDescription.xml by element and attribute, the checks
+ * What the strict masters share (strict_master.c, me_master.c, fmi3_master.c,
+ * controller_master.c; each builds with gcc and with x86_64-w64-mingw32-gcc, and
+ * strict_master.c runs under wine): the rule registry and its report, the loader (dlopen, or
+ * LoadLibrary under Windows), the reading of modelDescription.xml by element and attribute, the checks
  * of a logged message's escapes (FMI 2.0.4 section 2.1.5), and counting memory callbacks.
  * Nothing here knows the FMU: what it claims is read from its description.
  */

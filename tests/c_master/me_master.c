@@ -677,7 +677,7 @@ int main(int argc, char **argv) {
                                  "of fmi2GetDerivatives (2.1.9, 3.2.2)");
     R_MEMORY = rule("ME13", "memory callbacks: never called with canNotUseMemoryManagementFunctions = true, NULL ones "
                             "accepted, nothing left allocated after fmi2FreeInstance (2.1.5, 3.3.1)");
-    log_rule = R_LOG;
+    log_rules_all(R_LOG);
     R_FMUCHECK = rule("ME14", "the Model Exchange loop of FMUComplianceChecker 2.0 (forward Euler at stopTime / 500, "
                               "cut at each time event) runs the DefaultExperiment to stopTime with every call "
                               "succeeding; the FMU's warnings are counted");

@@ -10,40 +10,11 @@
  * Built with gcc it loads binaries/linux64/<id>.so; built with x86_64-w64-mingw32-gcc (for
  * Windows, run under wine by tests/windows/run.sh) binaries/win64/<id>.dll, with the same rules.
  *
- * The rules are listed in docs/c-master.md. The faces are kept apart: everything here is the
- * Co-Simulation face; a Model Exchange face adds its own scenario functions and state table
- * next to cs_* and reuses the loader, the logger, the memory callbacks and the rule registry.
+ * The rules are listed in docs/c-master.md. Everything here is the Co-Simulation face; the
+ * rule registry, the loader, the reading of modelDescription.xml, the logger with its checks
+ * and the memory callbacks are the ones every master shares (master.h, master2.h).
  */
-#define _GNU_SOURCE
-#ifdef _WIN32
-#include <stdio.h>
-#include <windows.h>
-/* The loader under the names of dlfcn.h: LoadLibraryA and GetProcAddress. */
-#define RTLD_NOW 0
-#define RTLD_LOCAL 0
-static void *dlopen(const char *path, int flags) {
-    (void)flags;
-    return (void *)LoadLibraryA(path);
-}
-static void *dlsym(void *lib, const char *name) { return (void *)GetProcAddress((HMODULE)lib, name); }
-static const char *dlerror(void) {
-    static char msg[64];
-    snprintf(msg, sizeof msg, "Windows error %lu", (unsigned long)GetLastError());
-    return msg;
-}
-#define FMU_BINARY "%s\\binaries\\win64\\%s.dll"
-#else
-#include <dlfcn.h>
-#define FMU_BINARY "%s/binaries/linux64/%s.so"
-#endif
-#include <math.h>
-#include <stdarg.h>
-#include <stdint.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
-#include "fmi2Functions.h"
+#include "master2.h"
 
 /* ---------------------------------------------------------------- rules */
 
@@ -112,21 +83,6 @@ static const char *rule_text[N_RULES] = {
                  "allocates through them is freed by fmi2FreeInstance (2.1.5, 4.3.1)",
 };
 
-static int rule_checks[N_RULES];
-static int rule_fails[N_RULES];
-static char rule_first[N_RULES][512];
-
-static void check(int rule, int ok, const char *fmt, ...) {
-    rule_checks[rule]++;
-    if (ok) return;
-    if (rule_fails[rule]++ == 0) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(rule_first[rule], sizeof rule_first[rule], fmt, ap);
-        va_end(ap);
-    }
-}
-
 /* ---------------------------------------------------------------- the FMU */
 
 typedef struct {
@@ -170,66 +126,12 @@ static Api fmi;
 
 /* ---------------------------------------------------------------- modelDescription.xml */
 
-typedef enum { T_REAL, T_INTEGER, T_BOOLEAN, T_STRING, T_ENUM } VarType;
-
-typedef struct {
-    char name[96];
-    unsigned vr;
-    char causality[24];
-    char variability[24];
-    VarType type;
-} Var;
-
-#define MAX_VARS 512
-static Var vars[MAX_VARS];
-static int n_vars;
 static char guid[128];
-static char cats[16][64];
-static int n_cats;
 static int has_model_exchange;
 
 /* Capability flags of <CoSimulation>. */
 static int can_variable_step, can_interpolate, max_deriv_order, can_async, once_per_process,
     no_memory_functions, can_fmu_state, can_serialize, provides_directional;
-
-/* The value of attribute `name` in the element starting at `elem` (up to its '>'). */
-static int attr(const char *elem, const char *name, char *out, size_t n) {
-    const char *end = strchr(elem, '>');
-    char key[64];
-    snprintf(key, sizeof key, " %s=\"", name);
-    const char *p = strstr(elem, key);
-    if (!p || (end && p > end)) return 0;
-    p += strlen(key);
-    const char *q = strchr(p, '"');
-    if (!q) return 0;
-    size_t len = (size_t)(q - p) < n - 1 ? (size_t)(q - p) : n - 1;
-    memcpy(out, p, len);
-    out[len] = 0;
-    return 1;
-}
-
-static int flag(const char *elem, const char *name, int dflt) {
-    char v[32];
-    if (!attr(elem, name, v, sizeof v)) return dflt;
-    return strcmp(v, "true") == 0 ? 1 : strcmp(v, "false") == 0 ? 0 : atoi(v);
-}
-
-static char *read_file(const char *path) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)n + 1);
-    if (fread(b, 1, (size_t)n, f) != (size_t)n) {
-        free(b);
-        fclose(f);
-        return NULL;
-    }
-    b[n] = 0;
-    fclose(f);
-    return b;
-}
 
 static int parse_description(const char *path) {
     char *xml = read_file(path);
@@ -248,199 +150,31 @@ static int parse_description(const char *path) {
     can_fmu_state = flag(cs, "canGetAndSetFMUstate", 0);
     can_serialize = flag(cs, "canSerializeFMUstate", 0);
     provides_directional = flag(cs, "providesDirectionalDerivative", 0);
-    const char *lc = strstr(xml, "<LogCategories");
-    const char *lc_end = lc ? strstr(lc, "</LogCategories>") : NULL;
-    for (const char *p = lc; p && (p = strstr(p + 1, "<Category ")) && p < lc_end && n_cats < 16;)
-        attr(p, "name", cats[n_cats++], sizeof cats[0]);
-    for (const char *p = xml; (p = strstr(p + 1, "<ScalarVariable ")) && n_vars < MAX_VARS;) {
-        Var *v = &vars[n_vars];
-        char buf[32];
-        if (!attr(p, "name", v->name, sizeof v->name) || !attr(p, "valueReference", buf, sizeof buf))
-            continue;
-        v->vr = (unsigned)strtoul(buf, NULL, 10);
-        if (!attr(p, "causality", v->causality, sizeof v->causality)) strcpy(v->causality, "local");
-        if (!attr(p, "variability", v->variability, sizeof v->variability))
-            strcpy(v->variability, "continuous");
-        const char *t = strchr(p, '>');
-        while (t && *t != '<') t++;
-        t = t ? strchr(t, '<') : NULL;
-        if (!t) continue;
-        v->type = !strncmp(t, "<Real", 5)      ? T_REAL
-                  : !strncmp(t, "<Integer", 8) ? T_INTEGER
-                  : !strncmp(t, "<Boolean", 8) ? T_BOOLEAN
-                  : !strncmp(t, "<String", 7)  ? T_STRING
-                                               : T_ENUM;
-        n_vars++;
-    }
+    n_cats = read_categories(xml, cats, 16);
+    read_variables(xml);
     free(xml);
     return n_vars > 0;
 }
 
-static const Var *var(const char *name) {
-    for (int i = 0; i < n_vars; i++)
-        if (!strcmp(vars[i].name, name)) return &vars[i];
-    fprintf(stderr, "strict_master: no variable %s in the description\n", name);
-    exit(2);
-}
-
-static unsigned vr_of(const char *name) { return var(name)->vr; }
-
 /* ---------------------------------------------------------------- callbacks */
-
-/* An instance's environment: what the logger and stepFinished must be called with. */
-typedef struct {
-    const char *name;
-    int messages;
-    int step_finished_calls;
-    char last[2048]; /* last message as received (the raw format string) */
-} Env;
-
-#define MAX_ENVS 64
-static Env *live_envs[MAX_ENVS];
-static int foreign_env_calls;
-
-static void env_register(Env *e) {
-    for (int i = 0; i < MAX_ENVS; i++)
-        if (!live_envs[i]) {
-            live_envs[i] = e;
-            return;
-        }
-}
-
-static void env_retire(Env *e) {
-    for (int i = 0; i < MAX_ENVS; i++)
-        if (live_envs[i] == e) live_envs[i] = NULL;
-}
-
-static Env *env_lookup(void *p) {
-    for (int i = 0; i < MAX_ENVS; i++)
-        if (live_envs[i] && live_envs[i] == p) return live_envs[i];
-    return NULL;
-}
-
-static const Var *var_by_vr(char type, unsigned vr) {
-    for (int i = 0; i < n_vars; i++) {
-        VarType t = vars[i].type;
-        char c = t == T_REAL ? 'r' : t == T_STRING ? 's' : t == T_BOOLEAN ? 'b' : 'i';
-        if (vars[i].vr == vr && c == type) return &vars[i];
-    }
-    return NULL;
-}
-
-/* Checks the escapes of a message: returns NULL if fine, else what is wrong. */
-static const char *percent_problem(const char *m) {
-    for (const char *p = m; *p; p++)
-        if (*p == '%') {
-            if (p[1] != '%') return "a '%' that is not '%%'";
-            p++;
-        }
-    return NULL;
-}
-
-static const char *hash_problem(const char *m) {
-    for (const char *p = m; *p; p++) {
-        if (*p != '#') continue;
-        if (p[1] == '#') {
-            p++;
-            continue;
-        }
-        char type = p[1];
-        const char *q = p + 2;
-        unsigned long vr = 0;
-        int digits = 0;
-        while (*q >= '0' && *q <= '9') {
-            vr = vr * 10 + (unsigned long)(*q - '0');
-            q++;
-            digits++;
-        }
-        if (!strchr("ribs", type) || !type || !digits || *q != '#')
-            return "a '#' that is neither '##' nor #<type><vr>#";
-        if (!var_by_vr(type, (unsigned)vr)) return "a #<type><vr># reference to no such variable";
-        p = q;
-    }
-    return NULL;
-}
-
-static void logger(fmi2ComponentEnvironment ce, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    Env *e = env_lookup(ce);
-    check(R_LOG_ENV, e != NULL, "logger called with componentEnvironment %p, not an instance's", ce);
-    if (!e) {
-        foreign_env_calls++;
-        return;
-    }
-    e->messages++;
-    check(R_LOG_NAME, name && !strcmp(name, e->name), "instanceName \"%s\" in a message of instance \"%s\"",
-          name ? name : "(NULL)", e->name);
-    int known = 0;
-    for (int i = 0; i < n_cats; i++) known |= category && !strcmp(category, cats[i]);
-    check(R_LOG_CATEGORY, known, "category \"%s\" is not declared", category ? category : "(NULL)");
-    check(R_LOG_CATEGORY, status >= fmi2OK && status <= fmi2Fatal, "status %d in a message", (int)status);
-    if (!message) {
-        check(R_LOG_PERCENT, 0, "message is NULL");
-        return;
-    }
-    const char *pp = percent_problem(message);
-    check(R_LOG_PERCENT, !pp, "%s: \"%.200s\"", pp ? pp : "", message);
-    const char *hp = hash_problem(message);
-    check(R_LOG_HASH, !hp, "%s: \"%.200s\"", hp ? hp : "", message);
-    snprintf(e->last, sizeof e->last, "%s", message);
-    if (getenv("STRICT_MASTER_VERBOSE")) fprintf(stderr, "[%s] %s: %s\n", name, category, message);
-}
 
 static void step_finished(fmi2ComponentEnvironment ce, fmi2Status status) {
     (void)status;
-    Env *e = env_lookup(ce);
+    Env *e = env_find(ce);
     if (e) e->step_finished_calls++;
-    else foreign_env_calls++;
-}
-
-/* Counting memory callbacks: every block is remembered until freed. */
-#define MAX_BLOCKS 4096
-static void *blocks[MAX_BLOCKS];
-static long alloc_calls, free_calls, live_blocks, bad_frees;
-
-static void *count_alloc(size_t n, size_t size) {
-    alloc_calls++;
-    void *p = calloc(n ? n : 1, size ? size : 1);
-    for (int i = 0; i < MAX_BLOCKS; i++)
-        if (!blocks[i]) {
-            blocks[i] = p;
-            live_blocks++;
-            return p;
-        }
-    return p;
-}
-
-static void count_free(void *p) {
-    free_calls++;
-    if (!p) return;
-    for (int i = 0; i < MAX_BLOCKS; i++)
-        if (blocks[i] == p) {
-            blocks[i] = NULL;
-            live_blocks--;
-            free(p);
-            return;
-        }
-    bad_frees++;
+    else foreign++;
 }
 
 /* ---------------------------------------------------------------- helpers */
 
 static char resource_uri[4200];
 
-typedef struct {
-    fmi2Component c;
-    Env env;
-    fmi2CallbackFunctions cb;
-} Inst;
-
 /* Instantiates `name` with counting memory callbacks (or NULL ones when `null_memory`), and
  * stepFinished when `with_step_finished`. */
 static Inst *instantiate(const char *name, int with_step_finished, int null_memory, int logging_on) {
     Inst *x = calloc(1, sizeof *x);
     x->env.name = name;
-    env_register(&x->env);
+    env_on(&x->env);
     x->cb.logger = logger;
     x->cb.allocateMemory = null_memory ? NULL : count_alloc;
     x->cb.freeMemory = null_memory ? NULL : count_free;
@@ -457,7 +191,7 @@ static Inst *instantiate(const char *name, int with_step_finished, int null_memo
 
 static void release(Inst *x) {
     fmi.FreeInstance(x->c);
-    env_retire(&x->env);
+    env_off(&x->env);
     free(x);
 }
 
@@ -533,7 +267,7 @@ static void cs_api(void) {
 
 static void cs_instantiate(void) {
     Env e = {.name = "wrong#guid"};
-    env_register(&e);
+    env_on(&e);
     fmi2CallbackFunctions cb = {logger, NULL, NULL, NULL, &e};
     fmi2Component c = fmi.Instantiate(e.name, fmi2CoSimulation, "{00000000-0000-0000-0000-000000000000}",
                                       resource_uri, &cb, fmi2False, fmi2False);
@@ -548,7 +282,7 @@ static void cs_instantiate(void) {
     c = fmi.Instantiate(e.name, fmi2CoSimulation, guid, resource_uri, &cb, fmi2False, fmi2False);
     check(R_INSTANTIATE, c != NULL, "Co-Simulation with the description's GUID refused: %s", e.last);
     if (c) fmi.FreeInstance(c);
-    env_retire(&e);
+    env_off(&e);
 }
 
 /* Logging: a name with '#' and '%', every category on, a string value with '#'. */
@@ -560,7 +294,7 @@ static void cs_logging(void) {
           "fmi2SetDebugLogging of every declared category refused");
     const Var *label = NULL;
     for (int i = 0; i < n_vars; i++)
-        if (vars[i].type == T_STRING && !strcmp(vars[i].causality, "parameter")) label = &vars[i];
+        if (!strcmp(vars[i].type, "String") && !strcmp(vars[i].causality, "parameter")) label = &vars[i];
     if (label) {
         fmi2String text = "a#b %d 100%";
         check(R_HASH_ESCAPED, fmi.SetString(x->c, &label->vr, 1, &text) == fmi2OK, "fmi2SetString refused");
@@ -637,7 +371,7 @@ static void cs_output_derivatives(void) {
         if (when) run(x, &t, 1e-3, 250, NULL);
         for (int i = 0; i < n_vars; i++) {
             const Var *v = &vars[i];
-            if (strcmp(v->causality, "output") || strcmp(v->variability, "continuous") || v->type != T_REAL)
+            if (strcmp(v->causality, "output") || strcmp(v->variability, "continuous") || strcmp(v->type, "Real"))
                 continue;
             for (int order = 1; order <= max_deriv_order; order++) {
                 double d = NAN;
@@ -728,7 +462,7 @@ static fmi2Status call(Inst *x, Func f, double t, int *discard_ok) {
     unsigned vr_real = vr_of("F_ext_in"), vr_int = vr_of("sensor.seed"), vr_bool = vr_of("sensor.noise"),
              vr_str = 0, vr_out = vr_of("F_int"), vr_in = vr_of("delta_in");
     for (int i = 0; i < n_vars; i++)
-        if (vars[i].type == T_STRING) vr_str = vars[i].vr;
+        if (!strcmp(vars[i].type, "String")) vr_str = vars[i].vr;
     double r = 0;
     int n = 0, order = 1;
     fmi2Boolean b = 0;
@@ -882,7 +616,7 @@ static void cs_capabilities(void) {
         init(x, 0, 0);
         for (int i = 0; i < n_vars; i++) {
             const Var *v = &vars[i];
-            if (strcmp(v->causality, "input") || v->type != T_REAL || strcmp(v->variability, "continuous"))
+            if (strcmp(v->causality, "input") || strcmp(v->type, "Real") || strcmp(v->variability, "continuous"))
                 continue;
             int order = 1;
             double d = 0.0;
@@ -975,21 +709,19 @@ static void cs_memory(void) {
 
 /* ---------------------------------------------------------------- main */
 
-#define LOAD(field, sym)                                                                      \
-    do {                                                                                      \
-        *(void **)(&fmi.field) = dlsym(lib, sym);                                             \
-        if (!fmi.field) {                                                                     \
-            fprintf(stderr, "strict_master: %s missing: %s\n", sym, dlerror());               \
-            return 2;                                                                         \
-        }                                                                                     \
-    } while (0)
-
 int main(int argc, char **argv) {
     if (argc != 2) {
         fprintf(stderr, "usage: strict_master <unzipped FMU directory>\n");
         return 2;
     }
     const char *dir = argv[1];
+    /* The rules R01..R21, registered in the order of their enum (check() takes the enum). */
+    static char ids[N_RULES][16];
+    for (int r = 0; r < N_RULES; r++) {
+        snprintf(ids[r], sizeof ids[r], "R%02d", r + 1);
+        rule(ids[r], rule_text[r]);
+    }
+    log_rules = (LogRules){R_LOG_ENV, R_LOG_NAME, R_LOG_CATEGORY, R_LOG_PERCENT, R_LOG_HASH};
     char path[4096], identifier[128] = "";
     snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
     if (!parse_description(path)) {
@@ -1001,46 +733,46 @@ int main(int argc, char **argv) {
     attr(cs, "modelIdentifier", identifier, sizeof identifier);
     free(xml);
     snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", dir);
-    snprintf(path, sizeof path, FMU_BINARY, dir, identifier);
+    snprintf(path, sizeof path, FMU_BINARY, dir, FMI2_PLATFORM, identifier);
     void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
         fprintf(stderr, "strict_master: dlopen %s: %s\n", path, dlerror());
         return 2;
     }
-    LOAD(GetTypesPlatform, "fmi2GetTypesPlatform");
-    LOAD(GetVersion, "fmi2GetVersion");
-    LOAD(SetDebugLogging, "fmi2SetDebugLogging");
-    LOAD(Instantiate, "fmi2Instantiate");
-    LOAD(FreeInstance, "fmi2FreeInstance");
-    LOAD(SetupExperiment, "fmi2SetupExperiment");
-    LOAD(EnterInitializationMode, "fmi2EnterInitializationMode");
-    LOAD(ExitInitializationMode, "fmi2ExitInitializationMode");
-    LOAD(Terminate, "fmi2Terminate");
-    LOAD(Reset, "fmi2Reset");
-    LOAD(GetReal, "fmi2GetReal");
-    LOAD(GetInteger, "fmi2GetInteger");
-    LOAD(GetBoolean, "fmi2GetBoolean");
-    LOAD(GetString, "fmi2GetString");
-    LOAD(SetReal, "fmi2SetReal");
-    LOAD(SetInteger, "fmi2SetInteger");
-    LOAD(SetBoolean, "fmi2SetBoolean");
-    LOAD(SetString, "fmi2SetString");
-    LOAD(GetFMUstate, "fmi2GetFMUstate");
-    LOAD(SetFMUstate, "fmi2SetFMUstate");
-    LOAD(FreeFMUstate, "fmi2FreeFMUstate");
-    LOAD(SerializedFMUstateSize, "fmi2SerializedFMUstateSize");
-    LOAD(SerializeFMUstate, "fmi2SerializeFMUstate");
-    LOAD(DeSerializeFMUstate, "fmi2DeSerializeFMUstate");
-    LOAD(GetDirectionalDerivative, "fmi2GetDirectionalDerivative");
-    LOAD(SetRealInputDerivatives, "fmi2SetRealInputDerivatives");
-    LOAD(GetRealOutputDerivatives, "fmi2GetRealOutputDerivatives");
-    LOAD(DoStep, "fmi2DoStep");
-    LOAD(CancelStep, "fmi2CancelStep");
-    LOAD(GetStatus, "fmi2GetStatus");
-    LOAD(GetRealStatus, "fmi2GetRealStatus");
-    LOAD(GetIntegerStatus, "fmi2GetIntegerStatus");
-    LOAD(GetBooleanStatus, "fmi2GetBooleanStatus");
-    LOAD(GetStringStatus, "fmi2GetStringStatus");
+    LOAD(fmi, GetTypesPlatform, "fmi2GetTypesPlatform");
+    LOAD(fmi, GetVersion, "fmi2GetVersion");
+    LOAD(fmi, SetDebugLogging, "fmi2SetDebugLogging");
+    LOAD(fmi, Instantiate, "fmi2Instantiate");
+    LOAD(fmi, FreeInstance, "fmi2FreeInstance");
+    LOAD(fmi, SetupExperiment, "fmi2SetupExperiment");
+    LOAD(fmi, EnterInitializationMode, "fmi2EnterInitializationMode");
+    LOAD(fmi, ExitInitializationMode, "fmi2ExitInitializationMode");
+    LOAD(fmi, Terminate, "fmi2Terminate");
+    LOAD(fmi, Reset, "fmi2Reset");
+    LOAD(fmi, GetReal, "fmi2GetReal");
+    LOAD(fmi, GetInteger, "fmi2GetInteger");
+    LOAD(fmi, GetBoolean, "fmi2GetBoolean");
+    LOAD(fmi, GetString, "fmi2GetString");
+    LOAD(fmi, SetReal, "fmi2SetReal");
+    LOAD(fmi, SetInteger, "fmi2SetInteger");
+    LOAD(fmi, SetBoolean, "fmi2SetBoolean");
+    LOAD(fmi, SetString, "fmi2SetString");
+    LOAD(fmi, GetFMUstate, "fmi2GetFMUstate");
+    LOAD(fmi, SetFMUstate, "fmi2SetFMUstate");
+    LOAD(fmi, FreeFMUstate, "fmi2FreeFMUstate");
+    LOAD(fmi, SerializedFMUstateSize, "fmi2SerializedFMUstateSize");
+    LOAD(fmi, SerializeFMUstate, "fmi2SerializeFMUstate");
+    LOAD(fmi, DeSerializeFMUstate, "fmi2DeSerializeFMUstate");
+    LOAD(fmi, GetDirectionalDerivative, "fmi2GetDirectionalDerivative");
+    LOAD(fmi, SetRealInputDerivatives, "fmi2SetRealInputDerivatives");
+    LOAD(fmi, GetRealOutputDerivatives, "fmi2GetRealOutputDerivatives");
+    LOAD(fmi, DoStep, "fmi2DoStep");
+    LOAD(fmi, CancelStep, "fmi2CancelStep");
+    LOAD(fmi, GetStatus, "fmi2GetStatus");
+    LOAD(fmi, GetRealStatus, "fmi2GetRealStatus");
+    LOAD(fmi, GetIntegerStatus, "fmi2GetIntegerStatus");
+    LOAD(fmi, GetBooleanStatus, "fmi2GetBooleanStatus");
+    LOAD(fmi, GetStringStatus, "fmi2GetStringStatus");
 
     cs_api();
     cs_instantiate();
@@ -1053,25 +785,13 @@ int main(int argc, char **argv) {
     cs_discard();
     cs_capabilities();
     cs_memory();
-    check(R_LOG_ENV, foreign_env_calls == 0, "%d callbacks with an unknown componentEnvironment",
-          foreign_env_calls);
+    check(R_LOG_ENV, foreign == 0, "%d callbacks with an unknown componentEnvironment",
+          foreign);
 
-    int failed = 0;
-    printf("strict FMI 2.0 Co-Simulation master: %s (%d variables)\n", identifier, n_vars);
-    for (int r = 0; r < N_RULES; r++) {
-        printf("%s R%02d (%d checks) %s\n", rule_fails[r] ? "FAIL" : "PASS", r + 1, rule_checks[r], rule_text[r]);
-        if (rule_fails[r]) {
-            printf("     %d failed, first: %s\n", rule_fails[r], rule_first[r]);
-            failed++;
-        }
-        if (rule_checks[r] == 0) {
-            printf("     no check ran\n");
-            failed++;
-        }
-    }
-    int passed = N_RULES - failed;
-    printf("%d passed, %d failed\n", passed, failed);
+    char title[256];
+    snprintf(title, sizeof title, "strict FMI 2.0 Co-Simulation master: %s (%d variables)", identifier, n_vars);
+    int status = report(title);
     /* No dlclose: the library's globals stay reachable for the leak checkers. */
     (void)lib;
-    return failed ? 1 : 0;
+    return status;
 }

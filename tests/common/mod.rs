@@ -339,3 +339,45 @@ pub fn trace(f: &Fmu, n: usize, h: f64) -> Vec<(f64, f64)> {
     }
     out
 }
+
+// ---- FMU states through the C functions ----
+
+/// A new FMU state of the instance's current state (fmi2GetFMUstate).
+pub fn get_state(f: &Fmu) -> Fmi2FmuState {
+    let mut s: Fmi2FmuState = std::ptr::null_mut();
+    assert_eq!(unsafe { fmi2GetFMUstate(f.c, &mut s) }, Status::Ok);
+    assert!(!s.is_null());
+    s
+}
+
+/// The serialized bytes of state `s` (fmi2SerializedFMUstateSize, fmi2SerializeFMUstate).
+pub fn serialize(f: &Fmu, s: Fmi2FmuState) -> Vec<u8> {
+    let mut n = 0;
+    assert_eq!(
+        unsafe { fmi2SerializedFMUstateSize(f.c, s, &mut n) },
+        Status::Ok,
+        "{:?}",
+        f.messages()
+    );
+    let mut bytes = vec![0u8; n];
+    assert_eq!(
+        unsafe { fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr() as *mut Fmi2Byte, n) },
+        Status::Ok
+    );
+    bytes
+}
+
+/// fmi2DeSerializeFMUstate of `bytes` into a new state: its status and the state.
+pub fn deserialize(f: &Fmu, bytes: &[u8]) -> (Status, Fmi2FmuState) {
+    let mut s: Fmi2FmuState = std::ptr::null_mut();
+    let st = unsafe {
+        fmi2DeSerializeFMUstate(f.c, bytes.as_ptr() as *const Fmi2Byte, bytes.len(), &mut s)
+    };
+    (st, s)
+}
+
+/// Frees state `s` (fmi2FreeFMUstate), which sets the handle to NULL.
+pub fn free_state(f: &Fmu, mut s: Fmi2FmuState) {
+    assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut s) }, Status::Ok);
+    assert!(s.is_null());
+}
