@@ -351,6 +351,9 @@ pub fn get_state(f: &Fmu) -> Fmi2FmuState {
 }
 
 /// The serialized bytes of state `s` (fmi2SerializedFMUstateSize, fmi2SerializeFMUstate).
+/// The handle is only passed on: the FMU looks it up in its table of live states (a handle
+/// it does not know is refused), it never dereferences it.
+#[allow(clippy::not_unsafe_ptr_arg_deref)]
 pub fn serialize(f: &Fmu, s: Fmi2FmuState) -> Vec<u8> {
     let mut n = 0;
     assert_eq!(
