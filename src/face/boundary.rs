@@ -785,3 +785,23 @@ pub unsafe fn deserialize_from<I: Boundary>(
         Err(e) => inst.error(&format!("{}: {e}. Nothing was changed", f.name())),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each of this library's GUIDs and tokens names its model, in any face; any other bytes
+    /// name none.
+    #[test]
+    fn model_of_names_the_model_of_each_token() {
+        assert_eq!(model_of(md::guid().as_bytes()), Some("DEActuator"));
+        let token = md::fmi3::instantiation_token();
+        assert_eq!(model_of(token.as_bytes()), Some("DEActuator"));
+        assert_eq!(
+            model_of(md::controller::guid().as_bytes()),
+            Some("DEController")
+        );
+        assert_eq!(model_of(b"{00000000-0000-0000-0000-000000000000}"), None);
+        assert_eq!(model_of(b""), None);
+    }
+}

@@ -4,9 +4,10 @@
 //! fmi2Fatal.
 //!
 //! Where `unsafe` lives: this file (pointers and arrays from the importer, each use marked
-//! with its SAFETY reason), [`super::fmu_state::Handles`] (the boxes behind FMU-state
-//! handles), and the one call of the importer's logger in [`Instance::log`]. Nothing else in
-//! the crate is unsafe.
+//! with its own SAFETY reason), the boundary every face runs on ([`crate::face::boundary`]:
+//! the instance handle and the argument helpers), the FMU-state handles
+//! ([`crate::fmu_state::Handles`]: the boxes behind them), and the one call of the importer's
+//! logger ([`crate::face::Face::emit`]).
 #![allow(non_snake_case)]
 #![allow(clippy::missing_safety_doc)]
 

@@ -5,8 +5,9 @@
 //! exported; those of capabilities this FMU does not offer return fmi3Error with a message.
 //!
 //! Where `unsafe` lives: this file (pointers and arrays from the importer, each use marked
-//! with its SAFETY reason), the state handles ([`Handles`], shared with the FMI 2.0 face) and
-//! the one call of the importer's logger in [`Instance::log`].
+//! with its own SAFETY reason), the boundary every face runs on ([`crate::face::boundary`]),
+//! the FMU-state handles ([`crate::fmu_state::Handles`], shared by every face) and the one
+//! call of the importer's logger ([`crate::face::Face::emit`]).
 #![allow(non_snake_case)]
 #![allow(clippy::missing_safety_doc)]
 

@@ -108,3 +108,57 @@ pub fn restore_check<S: Copy + PartialEq>(
     )?;
     Ok((state, model))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    enum S {
+        A,
+        B,
+    }
+
+    /// A call state that the instance's interface never enters is refused with the face's
+    /// name of the instance, carried typed (prefix and interface) and worded once.
+    #[test]
+    fn a_state_never_entered_names_the_instance() {
+        let none = Entered {
+            mine: &[],
+            running: &[],
+            ended: &[],
+            only_ended: &[],
+        };
+        let table = CallStates {
+            coded: &[S::A, S::B],
+            co_simulation: Entered {
+                mine: &[S::A],
+                ..none
+            },
+            model_exchange: none,
+            name: |s| match s {
+                S::A => "a",
+                S::B => "b",
+            },
+            instance: "an FMI 3.0 ",
+        };
+        let cs = Interface::CoSimulation;
+        let e = check_call_state(S::B, false, false, cs, &table).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Inconsistency::NeverEntered {
+                    state: "b",
+                    prefix: "an FMI 3.0 ",
+                    interface: Interface::CoSimulation
+                }
+            ),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "call state b, which an FMI 3.0 Co-Simulation instance of this FMU never enters"
+        );
+        assert!(check_call_state(S::A, false, false, cs, &table).is_ok());
+    }
+}
