@@ -443,6 +443,24 @@ mod tests {
         }
     }
 
+    /// A saved run's time may pass the stop time by the step tolerance (STOP_TIME_EPS, 1e-9 s
+    /// here), as a step ends there, and no further.
+    #[test]
+    fn a_run_reaches_the_stop_time_within_its_tolerance() {
+        let good = ControllerSaved::of(&running(50), 2);
+        let t = good.run.as_ref().unwrap().time;
+        assert!((t - 0.05).abs() < 1e-12, "{t}");
+        for (stop, accepted) in [(t, true), (t - 0.5e-9, true), (t - 2e-9, false)] {
+            let mut s = good.clone();
+            s.stop_time = Some(stop);
+            assert_eq!(
+                s.into_model().is_ok(),
+                accepted,
+                "stop {stop} s, time {t} s"
+            );
+        }
+    }
+
     /// Each rule refuses a state that breaks it, and names the field and the rule.
     #[test]
     fn each_rule_names_the_field() {
