@@ -75,8 +75,13 @@ fn page() -> String {
 }
 
 /// Writes `dir/DEController.fmu` around the FMU library `binary` (and the Windows DLL
-/// `win64`, when it was built); returns its path.
-pub fn write(binary: &[u8], win64: Option<&[u8]>, dir: &Path) -> Result<PathBuf, String> {
+/// `win64` and the universal macOS library `darwin64`, when they were built); returns its path.
+pub fn write(
+    binary: &[u8],
+    win64: Option<&[u8]>,
+    darwin64: Option<&[u8]>,
+    dir: &Path,
+) -> Result<PathBuf, String> {
     let out = dir.join(format!("{MODEL_IDENTIFIER}.fmu"));
     let file = std::fs::File::create(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut zip = zip::ZipWriter::new(file);
@@ -89,6 +94,9 @@ pub fn write(binary: &[u8], win64: Option<&[u8]>, dir: &Path) -> Result<PathBuf,
     ];
     if let Some(dll) = win64 {
         entries.push((format!("binaries/win64/{MODEL_IDENTIFIER}.dll"), dll));
+    }
+    if let Some(dylib) = darwin64 {
+        entries.push((format!("binaries/darwin64/{MODEL_IDENTIFIER}.dylib"), dylib));
     }
     entries.push(("documentation/index.html".into(), doc.as_bytes()));
     for (name, data) in entries {

@@ -18,12 +18,19 @@ fn check_exports(lib: &Path) -> Result<(), String> {
     de_actuator_driver::fmi3::Api::load(lib).map(drop)
 }
 
+/// The libraries of the FMI 3.0 FMU: the Linux one, and those of the other routes when they ran.
+pub struct Binaries<'a> {
+    pub linux: &'a [u8],
+    pub win64: Option<&'a [u8]>,
+    /// The thin macOS libraries by FMI 3.0 folder (`aarch64-darwin`, `x86_64-darwin`).
+    pub darwin: &'a [(String, Vec<u8>)],
+}
+
 /// Writes `DEActuator-fmi3.fmu` into `dir` and returns its path.
 pub fn package(
     lib: &Path,
     dir: &Path,
-    binary: &[u8],
-    win64: Option<&[u8]>,
+    binaries: &Binaries,
     docs: &[(String, Vec<u8>)],
     icon: &[u8],
     reference: &Reference,
@@ -39,13 +46,20 @@ pub fn package(
         ("modelDescription.xml".into(), xml.as_bytes()),
         (
             format!("binaries/x86_64-linux/{MODEL_IDENTIFIER}.so"),
-            binary,
+            binaries.linux,
         ),
     ];
-    if let Some(dll) = win64 {
+    if let Some(dll) = binaries.win64 {
         entries.push((
             format!("binaries/x86_64-windows/{MODEL_IDENTIFIER}.dll"),
             dll,
+        ));
+    }
+    // The thin macOS libraries (`aarch64-darwin`, `x86_64-darwin`), when they were built.
+    for (folder, dylib) in binaries.darwin {
+        entries.push((
+            format!("binaries/{folder}/{MODEL_IDENTIFIER}.dylib"),
+            dylib.as_slice(),
         ));
     }
     entries.extend([

@@ -15,6 +15,7 @@ mod controller_fmu;
 mod exports;
 mod fmi3;
 mod icon;
+mod macho;
 mod master;
 mod merge;
 mod pe;
@@ -161,6 +162,7 @@ fn run() -> Result<Option<PathBuf>, String> {
             Some(dll)
         }
     };
+    let darwin = darwin64()?;
     let entry = |name: String, data: Vec<u8>| archive::Entry { name, data, time };
     let mut entries = vec![
         entry("modelDescription.xml".into(), packaged_xml.into_bytes()),
@@ -177,6 +179,15 @@ fn run() -> Result<Option<PathBuf>, String> {
         entries.push(entry(
             format!("binaries/win64/{}.dll", model_description::MODEL_IDENTIFIER),
             dll.clone(),
+        ));
+    }
+    if let Some(d) = &darwin {
+        entries.push(entry(
+            format!(
+                "binaries/darwin64/{}.dylib",
+                model_description::MODEL_IDENTIFIER
+            ),
+            d.plant.clone(),
         ));
     }
     entries.extend(documentation::files().into_iter().map(|(n, d)| entry(n, d)));
@@ -198,15 +209,23 @@ fn run() -> Result<Option<PathBuf>, String> {
     archive::write(&out, &entries)?;
     // The controller FMU (the same library) and the SSP bench, beside the plant.
     let dir = out.parent().unwrap_or(Path::new("."));
-    let controller = controller_fmu::write(&binary_copy, win64.as_deref(), dir)?;
+    let controller = controller_fmu::write(
+        &binary_copy,
+        win64.as_deref(),
+        darwin.as_ref().map(|d| d.controller.as_slice()),
+        dir,
+    )?;
     let bench = ssp::write(&out, &controller, dir)?;
     eprintln!("wrote {} and {}", controller.display(), bench.display());
     // The FMI 3.0 FMU beside it, from the same binary and reference run.
     let fmi3_fmu = fmi3::package(
         &lib,
         out.parent().unwrap_or(Path::new(".")),
-        &binary_copy,
-        win64.as_deref(),
+        &fmi3::Binaries {
+            linux: &binary_copy,
+            win64: win64.as_deref(),
+            darwin: darwin.as_ref().map_or(&[][..], |d| d.thin.as_slice()),
+        },
         &documentation::files(),
         &icon::png(),
         &reference,
@@ -223,6 +242,86 @@ fn run() -> Result<Option<PathBuf>, String> {
         }
     }
     Ok(Some(out))
+}
+
+/// The macOS libraries of the darwin64 route (build/launcher/src/macos.rs), when it ran.
+struct Darwin {
+    /// The universal plant library of FMI 2.0's `binaries/darwin64/`.
+    plant: Vec<u8>,
+    /// The universal controller library (install name `@rpath/DEController.dylib`).
+    controller: Vec<u8>,
+    /// The thin plant libraries by FMI 3.0 folder (`x86_64-darwin`, `aarch64-darwin`).
+    thin: Vec<(String, Vec<u8>)>,
+}
+
+/// The slices of the universal files, in their order, and the variables that name them.
+const DARWIN_SLICES: [(&str, &str); 2] =
+    [("x86_64-darwin", "X86_64"), ("aarch64-darwin", "AARCH64")];
+
+/// Reads the thin macOS libraries the launcher built, checks each from its Mach-O headers
+/// (it cannot be loaded here: `macho`), and makes and checks the universal files.
+fn darwin64() -> Result<Option<Darwin>, String> {
+    let var = |arch: &str, role: &str| format!("DEACTUATOR_FMU_DARWIN64_{arch}_{role}");
+    let given = DARWIN_SLICES
+        .iter()
+        .flat_map(|(_, a)| [var(a, "LIB"), var(a, "CONTROLLER")])
+        .filter(|v| std::env::var_os(v).is_some())
+        .count();
+    if given == 0 {
+        return Ok(None);
+    }
+    if given != 2 * DARWIN_SLICES.len() {
+        return Err("the darwin64 route passed only some of its libraries".into());
+    }
+    let names: Vec<&str> = exports::required()
+        .chain(de_actuator_driver::fmi3::FUNCTIONS.iter().copied())
+        .collect();
+    let mut thin = vec![];
+    let mut controllers = vec![];
+    for (folder, arch) in DARWIN_SLICES {
+        for (role, model) in [
+            ("LIB", model_description::MODEL_IDENTIFIER),
+            ("CONTROLLER", de_actuator::controller_fmu::MODEL_IDENTIFIER),
+        ] {
+            let p = PathBuf::from(std::env::var_os(var(arch, role)).unwrap_or_default());
+            let data = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+            let s = macho::check_dylib(&data, &names, &format!("@rpath/{model}.dylib"))
+                .map_err(|e| format!("{}: {e}", p.display()))?;
+            let signed = match &s.signature {
+                Some((pages, id)) => format!("ad-hoc signature of {pages} pages valid ({id})"),
+                None => "unsigned".into(),
+            };
+            eprintln!(
+                "cargo fmu: darwin64 {model} {}: {} bytes, exports the {} FMI functions, links only {}, macOS 11.0, {signed}",
+                s.arch,
+                data.len(),
+                s.exports,
+                macho::LIBSYSTEM
+            );
+            if role == "LIB" {
+                thin.push((folder.to_string(), data));
+            } else {
+                controllers.push(data);
+            }
+        }
+    }
+    let universal = |slices: &[&[u8]]| -> Result<Vec<u8>, String> {
+        let fat = macho::universal(slices)?;
+        macho::check_universal(&fat, slices)?;
+        Ok(fat)
+    };
+    let plant = universal(&thin.iter().map(|(_, d)| d.as_slice()).collect::<Vec<_>>())?;
+    let controller = universal(&controllers.iter().map(Vec::as_slice).collect::<Vec<_>>())?;
+    eprintln!(
+        "cargo fmu: darwin64 universal libraries (x86_64, arm64): {} and {} bytes",
+        plant.len(),
+        controller.len()
+    );
+    Ok(Some(Darwin {
+        plant,
+        controller,
+        thin,
+    }))
 }
 
 fn main() -> ExitCode {

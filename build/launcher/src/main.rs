@@ -11,6 +11,8 @@
 #[path = "../../src/cli.rs"]
 #[allow(dead_code)] // the packager reads the options this launcher only forwards
 mod cli;
+mod debian;
+mod macos;
 mod route;
 mod windows;
 
@@ -44,11 +46,11 @@ fn run() -> Result<ExitCode, String> {
     let route = route::Route::choose(opts.host_build, opts.profiling)?;
     let host = route.platform.folder;
     // The platforms to build: the host's (its library gives the reference run) and, from
-    // x86-64 Linux, win64 unless `--platform` says otherwise (or for profiling).
+    // x86-64 Linux, win64 and darwin64 unless `--platform` says otherwise (or for profiling).
     let platforms: Vec<String> = if !opts.platforms.is_empty() {
         opts.platforms.clone()
     } else if host == "linux64" && !opts.profiling {
-        vec!["linux64".into(), "win64".into()]
+        vec!["linux64".into(), "win64".into(), "darwin64".into()]
     } else {
         vec![host.into()]
     };
@@ -62,7 +64,7 @@ fn run() -> Result<ExitCode, String> {
         }
         if let Some(p) = platforms
             .iter()
-            .find(|p| *p != host && !(host == "linux64" && *p == "win64"))
+            .find(|p| *p != host && !(host == "linux64" && (*p == "win64" || *p == "darwin64")))
         {
             return Err(format!(
                 "--platform {p}: it cannot be built on this machine ({host}); build it natively and merge (`cargo fmu --merge`, docs/platforms.md)"
@@ -82,6 +84,11 @@ fn run() -> Result<ExitCode, String> {
     let mut packager = std::process::Command::new(&exe);
     // Only the DLL built here is packaged, never one the caller's environment names.
     packager.env_remove("DEACTUATOR_FMU_WIN64_LIB");
+    for (_, folder) in macos::TARGETS {
+        for role in ["LIB", "CONTROLLER"] {
+            packager.env_remove(darwin_env(folder, role));
+        }
+    }
     if packaging && host != "win64" && platforms.iter().any(|p| p == "win64") {
         let dll = windows::build(
             &root,
@@ -90,6 +97,18 @@ fn run() -> Result<ExitCode, String> {
             route.profile,
         )?;
         packager.env("DEACTUATOR_FMU_WIN64_LIB", dll);
+    }
+    if packaging && host != "darwin64" && platforms.iter().any(|p| p == "darwin64") {
+        let thin = macos::build(
+            &root,
+            &target_dir.join("fmu-build-darwin64"),
+            &tools_dir,
+            route.profile,
+        )?;
+        for t in thin {
+            packager.env(darwin_env(t.fmi3_folder, "LIB"), t.plant);
+            packager.env(darwin_env(t.fmi3_folder, "CONTROLLER"), t.controller);
+        }
     }
     let status = packager
         .args(&args)
@@ -106,6 +125,13 @@ fn run() -> Result<ExitCode, String> {
     } else {
         ExitCode::FAILURE
     })
+}
+
+/// The variable that passes a thin macOS library to the packager: `role` `LIB` (the plant's)
+/// or `CONTROLLER`, for the FMI 3.0 folder `folder` (`DEACTUATOR_FMU_DARWIN64_AARCH64_LIB`, ...).
+fn darwin_env(folder: &str, role: &str) -> String {
+    let arch = folder.trim_end_matches("-darwin").to_uppercase();
+    format!("DEACTUATOR_FMU_DARWIN64_{arch}_{role}")
 }
 
 fn main() -> ExitCode {

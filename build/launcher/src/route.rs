@@ -169,7 +169,7 @@ pub(crate) fn remap_flags(root: &Path, rustc: &std::ffi::OsStr) -> Vec<String> {
 
 /// Installs the pinned cargo-zigbuild and zig into the venv `target/tools/zig/` (once; again
 /// when the requirements change) and returns the venv.
-fn install_zig_tools(root: &Path, tools_dir: &Path) -> Result<PathBuf, String> {
+pub(crate) fn install_zig_tools(root: &Path, tools_dir: &Path) -> Result<PathBuf, String> {
     let req_path = root.join("build/launcher/zig-requirements.txt");
     let req = std::fs::read(&req_path).map_err(|e| format!("{}: {e}", req_path.display()))?;
     let venv = tools_dir.join("zig");

@@ -24,13 +24,15 @@
 //! A machine without Debian's apt gets a refusal with the reason; `cargo fmu --platform
 //! linux64` builds without this route.
 
+use crate::debian::{CARGO, RUSTC, STD_SOURCE};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The Rust target of the route.
 pub const TARGET: &str = "x86_64-pc-windows-gnu";
 
-/// The Debian packages of the route (bookworm-security has the `-web` Rust 1.96).
+/// The Debian packages of the route: Debian's Rust with its std source (`debian`) and
+/// `gcc-mingw-w64-x86-64` (the linker and the Windows import libraries).
 pub const PACKAGES: &[&str] = &[
     "rustc-web",
     "cargo-web",
@@ -38,13 +40,8 @@ pub const PACKAGES: &[&str] = &[
     "gcc-mingw-w64-x86-64",
 ];
 
-/// The toolchain of the packages, by absolute path (rustup's `cargo` and `rustc` come first
-/// on PATH).
-const CARGO: &str = "/usr/bin/cargo";
-const RUSTC: &str = "/usr/bin/rustc";
+/// The linker of the route.
 const LINKER: &str = "/usr/bin/x86_64-w64-mingw32-gcc";
-/// Where `rust-web-src` puts the standard library's source.
-const STD_SOURCE: &str = "/usr/lib/rustlib/src/rust";
 
 /// `-C dlltool` of the route: dlltool with the paths that rustc passes (`-d`, `-l`,
 /// `--temp-prefix`, all in one temporary folder) made relative to that folder, so that the
@@ -97,132 +94,18 @@ done
 exec x86_64-w64-mingw32-gcc "$@"
 "#;
 
-/// The oldest Rust that builds the crate's dependencies (nalgebra 0.35, wide 1.8, postcard 1.2).
-const MIN_RUST: (u32, u32) = (1, 90);
-
-fn installed(pkg: &str) -> bool {
-    Command::new("dpkg-query")
-        .args(["-W", "-f=${Status}", pkg])
-        .output()
-        .map(|o| String::from_utf8_lossy(&o.stdout).contains("install ok installed"))
-        .unwrap_or(false)
-}
-
-/// `apt-get` as root, or through `sudo -n`; an error that says why when neither works.
-fn apt_get(args: &[&str]) -> Result<bool, String> {
-    let root = Command::new("id")
-        .arg("-u")
-        .output()
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
-        .unwrap_or(false);
-    let mut cmd = if root {
-        Command::new("apt-get")
-    } else {
-        let sudo_ok = Command::new("sudo")
-            .args(["-n", "true"])
-            .status()
-            .map(|s| s.success())
-            .unwrap_or(false);
-        if !sudo_ok {
-            return Err(format!(
-                "the win64 route needs the Debian packages {} and cannot install them: run as root or with passwordless sudo, or install them yourself (apt-get install {}); `cargo fmu --platform linux64` builds without win64",
-                PACKAGES.join(", "),
-                PACKAGES.join(" ")
-            ));
-        }
-        let mut c = Command::new("sudo");
-        c.args(["-n", "apt-get"]);
-        c
-    };
-    // Waits for apt's lock while another install (tests/run_all.sh's, say) holds it.
-    cmd.env("DEBIAN_FRONTEND", "noninteractive")
-        .args(["-o", "DPkg::Lock::Timeout=900"])
-        .args(args);
-    Ok(cmd.status().map(|s| s.success()).unwrap_or(false))
-}
-
 /// Checks that this is a Debian-like x86-64 Linux machine and installs the missing packages.
 fn install_tools() -> Result<(), String> {
-    if std::env::consts::OS != "linux" || std::env::consts::ARCH != "x86_64" {
-        return Err(format!(
-            "the win64 route builds on x86-64 Linux (Debian), not on {} {}; on Windows, `cargo fmu` builds binaries/win64 natively (docs/platforms.md)",
-            std::env::consts::OS,
-            std::env::consts::ARCH
-        ));
-    }
-    let apt = Command::new("apt-get").arg("--version").output().is_ok();
-    if !Path::new("/etc/debian_version").exists() || !apt {
-        return Err("the win64 route needs a Debian machine (bookworm or newer, with apt-get): it installs Debian's rustc-web, cargo-web, rust-web-src and gcc-mingw-w64-x86-64; build with `cargo fmu --platform linux64`, or build win64 on Windows and merge (`cargo fmu --merge`, docs/platforms.md)".into());
-    }
-    let missing: Vec<&str> = PACKAGES.iter().copied().filter(|p| !installed(p)).collect();
-    if !missing.is_empty() {
-        eprintln!(
-            "cargo fmu: installing the Debian packages of the win64 route: {}",
-            missing.join(" ")
-        );
-        let mut args = vec!["install", "-y", "-qq", "--no-install-recommends"];
-        args.extend(&missing);
-        if !apt_get(&args)? {
-            // A fresh machine may have no package lists yet.
-            let ok = apt_get(&["update", "-qq"])? && apt_get(&args)?;
-            if !ok {
-                return Err(format!(
-                    "apt-get could not install {} (rustc-web, cargo-web and rust-web-src come from Debian bookworm-security: is it in the apt sources?)",
-                    missing.join(" ")
-                ));
-            }
-        }
-    }
-    for tool in [CARGO, RUSTC, LINKER] {
-        if !Path::new(tool).exists() {
-            return Err(format!(
-                "{tool} is missing although its package is installed"
-            ));
-        }
-    }
-    let version = Command::new(RUSTC)
-        .arg("--version")
-        .output()
-        .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
-        .map_err(|e| format!("{RUSTC}: {e}"))?;
-    let v: Vec<u32> = version
-        .split_whitespace()
-        .nth(1)
-        .unwrap_or("")
-        .split('.')
-        .filter_map(|x| x.parse().ok())
-        .collect();
-    if v.len() < 2 || (v[0], v[1]) < MIN_RUST {
-        return Err(format!(
-            "{RUSTC} is `{}`: the win64 route needs Rust {}.{} or newer (Debian's rustc-web); Debian's plain `rustc` package is too old",
-            version.trim(),
-            MIN_RUST.0,
-            MIN_RUST.1
-        ));
-    }
-    // Not pinned (bookworm-security keeps only the latest rustc-web): the log says which.
-    eprintln!("cargo fmu: win64 route with Debian's {}", version.trim());
-    if !Path::new(STD_SOURCE).join("library/std").is_dir() {
-        return Err(format!(
-            "{STD_SOURCE}/library/std is missing: the win64 route compiles the standard library from rust-web-src"
-        ));
-    }
-    Ok(())
+    crate::debian::install(
+        "win64",
+        PACKAGES,
+        &[LINKER],
+        "on Windows, `cargo fmu` builds binaries/win64 natively; build win64 there and merge (`cargo fmu --merge`, docs/platforms.md)",
+    )
 }
 
-/// Writes the wrapper `name` with `text` into `tools_dir/win64/` (again when it changed) and
-/// returns its path.
 fn wrapper(tools_dir: &Path, name: &str, text: &str) -> Result<PathBuf, String> {
-    let path = tools_dir.join("win64").join(name);
-    if std::fs::read_to_string(&path).ok().as_deref() != Some(text) {
-        let dir = tools_dir.join("win64");
-        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
-    }
-    use std::os::unix::fs::PermissionsExt;
-    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(path)
+    crate::debian::wrapper(tools_dir, "win64", name, text)
 }
 
 /// Builds the DLL with `profile` into `target_dir` (the route's tools go to `tools_dir`) and

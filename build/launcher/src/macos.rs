@@ -1,0 +1,223 @@
+//! The darwin64 route: the FMU library for macOS (FMI 2.0 `binaries/darwin64`, a universal
+//! dylib; FMI 3.0 `binaries/aarch64-darwin` and `binaries/x86_64-darwin`), built on a Debian
+//! x86-64 Linux machine (docs/platforms.md).
+//!
+//! - The tools: Debian's Rust with its standard library's source (`debian`) and the pinned
+//!   cargo-zigbuild and zig of the glibc 2.17 route (`route`): zig ships the `libSystem`
+//!   stub that the dylib links against.
+//! - ONE `RUSTC_BOOTSTRAP=1 MACOSX_DEPLOYMENT_TARGET=11.0 cargo zigbuild --profile fmu --lib
+//!   -Zbuild-std=std,panic_unwind --target aarch64-apple-darwin --target
+//!   x86_64-apple-darwin` in `target/fmu-build-darwin64/`, with `-Zdefault-visibility=hidden`
+//!   (without it zig's Mach-O linker ignores rustc's export list and exports every symbol).
+//! - The install names are set at link time by [`linker_wrapper`], never patched afterwards
+//!   (a patch would break the arm64 slice's ad-hoc signature, which the linker writes): the
+//!   FMU library's link is run twice from the same objects, as `@rpath/DEActuator.dylib` and
+//!   as `@rpath/DEController.dylib` (the controller FMU's file).
+//! - The packager writes the universal file and checks every slice (`build/src/macho.rs`).
+//!
+//! A machine without Debian's apt gets a refusal with the reason; `cargo fmu --platform
+//! linux64` builds without this route.
+
+use crate::debian::{CARGO, RUSTC, STD_SOURCE};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The Rust targets of the route and their FMI 3.0 platform folders.
+pub const TARGETS: [(&str, &str); 2] = [
+    ("aarch64-apple-darwin", "aarch64-darwin"),
+    ("x86_64-apple-darwin", "x86_64-darwin"),
+];
+
+/// The oldest macOS the libraries load on (LC_BUILD_VERSION's minos; checked by the packager).
+pub const DEPLOYMENT_TARGET: &str = "11.0";
+
+/// The model identifiers whose install names the link writes: the plant's (cargo's output)
+/// and the controller's (a second output beside it, `deps/DEController.dylib`).
+pub const PLANT: &str = "DEActuator";
+pub const CONTROLLER: &str = "DEController";
+
+/// The linker of `target`: the zig `cc` wrapper that cargo-zigbuild names in `CC_<target>`,
+/// run with the install name `@rpath/DEActuator.dylib` for the FMU library, and once more
+/// from the same inputs with `@rpath/DEController.dylib` into `deps/DEController.dylib`.
+/// Every other link passes through unchanged.
+pub fn linker_wrapper(target: &str) -> String {
+    let var = format!("CC_{}", target.replace('-', "_"));
+    format!(
+        r#"#!/bin/sh
+# Written by cargo fmu (build/launcher/src/macos.rs): the linker of {target}, which sets the
+# install names of the FMU library at link time.
+set -e
+cc="${var}"
+[ -n "$cc" ] || {{ echo "cargo fmu: {var} is not set (cargo zigbuild sets it)" >&2; exit 1; }}
+out=""
+prev=""
+for a in "$@"; do
+  if [ "$prev" = "-o" ]; then out="$a"; fi
+  prev="$a"
+done
+case "$out" in
+  */libde_actuator.dylib) ;;
+  *) exec "$cc" "$@" ;;
+esac
+# The profile's `strip`, done by the linker before it signs (rustc would strip afterwards with
+# rust-objcopy, which Debian's Rust lacks): no local symbols (-x), no debug notes (-S).
+strip=""
+if [ "$DEACTUATOR_DARWIN64_STRIP" = 1 ]; then strip="-Wl,-x -Wl,-S"; fi
+second="$(dirname "$out")/{CONTROLLER}.dylib"
+rm -f "$second"
+n=$#
+i=0
+prev=""
+for a in "$@"; do
+  i=$((i + 1))
+  if [ "$prev" = "-o" ]; then a="$second"; fi
+  set -- "$@" "$a"
+  prev="$a"
+  [ "$i" -lt "$n" ] || break
+done
+shift "$n"
+"$cc" "$@" $strip -Wl,-install_name,@rpath/{CONTROLLER}.dylib
+for a in "$@"; do
+  if [ "$a" = "$second" ]; then a="$out"; fi
+  set -- "$@" "$a"
+  shift
+done
+exec "$cc" "$@" $strip -Wl,-install_name,@rpath/{PLANT}.dylib
+"#
+    )
+}
+
+/// The thin libraries of one target.
+pub struct Thin {
+    /// The FMI 3.0 folder (`aarch64-darwin`, `x86_64-darwin`).
+    pub fmi3_folder: &'static str,
+    /// The plant's library (install name `@rpath/DEActuator.dylib`).
+    pub plant: PathBuf,
+    /// The controller's (install name `@rpath/DEController.dylib`).
+    pub controller: PathBuf,
+}
+
+/// Builds the thin libraries of both targets with `profile` into `target_dir` (the route's
+/// tools go to `tools_dir`).
+pub fn build(
+    root: &Path,
+    target_dir: &Path,
+    tools_dir: &Path,
+    profile: &str,
+) -> Result<Vec<Thin>, String> {
+    crate::debian::install(
+        "darwin64",
+        crate::debian::RUST_PACKAGES,
+        &[],
+        "on macOS, `cargo fmu` builds binaries/darwin64 natively; build it there and merge (`cargo fmu --merge`, docs/platforms.md)",
+    )?;
+    let venv = crate::route::install_zig_tools(root, tools_dir)?;
+    std::fs::create_dir_all(target_dir).map_err(|e| format!("{}: {e}", target_dir.display()))?;
+    let target_dir = target_dir
+        .canonicalize()
+        .map_err(|e| format!("{}: {e}", target_dir.display()))?;
+    // The profile's own strip setting, which the linker wrapper applies.
+    let strip = if profile == "fmu" { "1" } else { "0" };
+    let mut flags = vec!["-Zdefault-visibility=hidden".to_string()];
+    flags.extend(crate::route::remap_flags(root, RUSTC.as_ref()));
+    flags.push(format!("--remap-path-prefix={STD_SOURCE}=rust"));
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    let mut paths = vec![venv.join("bin")];
+    paths.extend(std::env::split_paths(&path));
+    let mut cmd = Command::new(CARGO);
+    cmd.current_dir(root)
+        .args(["zigbuild", "--quiet", "--locked", "--profile", profile])
+        .args(["-p", "de-actuator", "--lib", "-Zbuild-std=std,panic_unwind"]);
+    for (target, _) in TARGETS {
+        cmd.args(["--target", target]);
+        let linker = crate::debian::wrapper(
+            tools_dir,
+            "darwin64",
+            &format!("linker-{target}"),
+            &linker_wrapper(target),
+        )?;
+        cmd.env(
+            format!(
+                "CARGO_TARGET_{}_LINKER",
+                target.to_uppercase().replace('-', "_")
+            ),
+            linker,
+        );
+    }
+    eprintln!(
+        "cargo fmu: building darwin64 with Debian's Rust and zig ({}, -Zbuild-std; the first build compiles the standard library twice: minutes)",
+        TARGETS.map(|t| t.0).join(", ")
+    );
+    let status = cmd
+        .arg("--target-dir")
+        .arg(&target_dir)
+        .env(
+            "PATH",
+            std::env::join_paths(paths).map_err(|e| e.to_string())?,
+        )
+        .env("RUSTC", RUSTC)
+        .env("RUSTC_BOOTSTRAP", "1")
+        .env("MACOSX_DEPLOYMENT_TARGET", DEPLOYMENT_TARGET)
+        // The linker strips (the wrapper), not rustc: a strip after the link would need
+        // rust-objcopy and would have to sign again.
+        .env(
+            format!(
+                "CARGO_PROFILE_{}_STRIP",
+                profile.to_uppercase().replace('-', "_")
+            ),
+            "none",
+        )
+        .env("DEACTUATOR_DARWIN64_STRIP", strip)
+        .env("ZIG_GLOBAL_CACHE_DIR", tools_dir.join("zig-cache"))
+        .env("ZIG_LOCAL_CACHE_DIR", tools_dir.join("zig-cache"))
+        .env("CARGO_ENCODED_RUSTFLAGS", flags.join("\x1f"))
+        // The zig wrappers are cargo-zigbuild's own, for these targets.
+        .env_remove("CC_aarch64_apple_darwin")
+        .env_remove("CC_x86_64_apple_darwin")
+        // rustup's wrappers and toolchain choice are not for this cargo.
+        .env_remove("RUSTC_WRAPPER")
+        .env_remove("RUSTC_WORKSPACE_WRAPPER")
+        .env_remove("RUSTUP_TOOLCHAIN")
+        .env_remove("RUSTDOC")
+        .status()
+        .map_err(|e| format!("cannot run {CARGO} zigbuild: {e}"))?;
+    if !status.success() {
+        return Err(format!(
+            "the darwin64 build ({CARGO} zigbuild --target {}) failed",
+            TARGETS.map(|t| t.0).join(" --target ")
+        ));
+    }
+    TARGETS
+        .iter()
+        .map(|(target, folder)| {
+            let deps = target_dir.join(target).join(profile).join("deps");
+            let thin = Thin {
+                fmi3_folder: folder,
+                plant: deps.join("libde_actuator.dylib"),
+                controller: deps.join(format!("{CONTROLLER}.dylib")),
+            };
+            for p in [&thin.plant, &thin.controller] {
+                if !p.is_file() {
+                    return Err(format!(
+                        "{} is missing after the darwin64 build (the linker wrapper writes both libraries in one link; remove {} and build again)",
+                        p.display(),
+                        thin.plant.display()
+                    ));
+                }
+            }
+            Ok(thin)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_wrapper_reads_the_zig_wrapper_of_its_target() {
+        let w = linker_wrapper("x86_64-apple-darwin");
+        assert!(w.contains("cc=\"$CC_x86_64_apple_darwin\""), "{w}");
+        assert!(w.contains("@rpath/DEActuator.dylib") && w.contains("@rpath/DEController.dylib"));
+    }
+}
