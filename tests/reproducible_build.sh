@@ -2,7 +2,9 @@
 # Clean builds of the same commit give byte-identical FMUs and SSP (every file `cargo fmu`
 # writes into target/fmu/: DEActuator.fmu, DEActuator-fmi3.fmu, DEController.fmu,
 # DEActuatorBench.ssp). The commit (HEAD) is cloned to a path of its own and built there with
-# `cargo fmu` in an empty target folder; its files must equal the reference build's.
+# `cargo fmu` in an empty target folder; its files must equal the reference build's. Every
+# FMU carries every platform's library (linux64, win64, darwin64 and the FMI 3.0 folders), so
+# each of them is compared; and no library of the clean build may name the clone's path.
 #
 #   tests/reproducible_build.sh REF_DIR   one clean build, compared with the files in REF_DIR,
 #                                         which a build of the same commit in another place
@@ -55,6 +57,18 @@ for f in "$b"/*; do
     (cd "$work" && rm -rf ua ub && mkdir ua ub && (cd ua && unzip -q "$a/$name") && (cd ub && unzip -q "$f") \
       && diff -r ua ub) >&2 || true
   fi
+done
+for f in "$b"/*.fmu; do
+  # The libraries of every platform folder: no path of the build (the clone's folder) in them.
+  for lib in $(unzip -Z1 "$f" | grep '^binaries/.*[^/]$'); do
+    # grep -c reads all its input (grep -q would stop early, and unzip's SIGPIPE would fail the
+    # pipeline under pipefail).
+    hits="$(unzip -p "$f" "$lib" | grep -caF "$work/build-b" || true)"
+    if [ "${hits:-0}" != 0 ]; then
+      status=1
+      echo "NOT reproducible: $(basename "$f"):$lib names the build's folder $work/build-b" >&2
+    fi
+  done
 done
 [ "$n" -ge 4 ] || { echo "reproducible_build.sh: the clean build wrote only $n files into $b" >&2; exit 1; }
 [ "$status" = 0 ] && rm -rf "$work"

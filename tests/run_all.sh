@@ -48,7 +48,7 @@ bg_phase "wine root (tests/windows/wine_root.sh: Debian trixie with wine 10)" te
 
 build_for_pytest() {
   # What tests/python/conftest.py builds at the start of pytest, built here so that pytest
-  # and valgrind below each have a core to themselves: the FMUs (linux64 and win64) and the
+  # and valgrind below each have a core to themselves: the FMUs (linux64, win64, darwin64) and the
   # sweep's native driver.
   cargo fmu --cross-check >/dev/null
   # Kept for the reproducibility check of .ci/run (tests/reproducible_build.sh).
@@ -63,7 +63,7 @@ for line in sys.stdin:
         print(m["executable"])' >"$CI_DIR/memcheck-bin"
   test -x "$(cat "$CI_DIR/memcheck-bin")"
 }
-phase "build: the FMUs, linux64 and win64 (cargo fmu --cross-check), the sweep's driver, the memcheck workload" build_for_pytest
+phase "build: the FMUs, linux64, win64 and darwin64 (cargo fmu --cross-check), the sweep's driver, the memcheck workload" build_for_pytest
 
 wait_phase "Python venv"
 py="$(cat "$CI_DIR/python")"

@@ -17,7 +17,7 @@ pub struct Options {
     /// Build with the host's own toolchain and C library instead of the glibc 2.17 route.
     pub host_build: bool,
     /// The FMI 2.0 platform folders to build (`--platform linux64,win64`); empty: the
-    /// default of the host (on x86-64 Linux: linux64 and win64, see docs/platforms.md).
+    /// default of the host (on x86-64 Linux: linux64, win64 and darwin64, see docs/platforms.md).
     pub platforms: Vec<String>,
     /// Combine the platform folders of these FMUs into one.
     pub merge: Vec<PathBuf>,
@@ -59,7 +59,7 @@ pub const OPTIONS: &[(&str, &str, &str)] = &[
     (
         "--platform",
         "LIST",
-        "build only these binaries/ folders, comma separated: linux64, win64 (default on x86-64 Linux: both)",
+        "build only these binaries/ folders, comma separated: linux64, win64, darwin64 (default on x86-64 Linux: all three)",
     ),
     (
         "--merge",
@@ -75,9 +75,10 @@ pub fn usage() -> String {
         "cargo fmu: builds the DEActuator library and packages target/fmu/DEActuator.fmu\n\n\
          Usage: cargo fmu [OPTIONS]\n       cargo fmu --merge A.fmu B.fmu ... [--out PATH]\n\n\
          On x86-64 Linux the library is linked against glibc 2.17 with cargo-zigbuild and zig\n\
-         (installed and pinned by the build into target/tools/); on Windows and macOS with the\n\
-         native toolchain (binaries/win64, binaries/darwin64). The FMU is reproducible: its\n\
-         dates come from SOURCE_DATE_EPOCH or the commit.\n\nOptions:\n",
+         (installed and pinned by the build into target/tools/); on Debian, the Windows DLL\n\
+         (binaries/win64) and the macOS dylibs (binaries/darwin64) are built beside it with\n\
+         Debian's Rust. On Windows and macOS the native toolchain builds the host's folder.\n\
+         The FMU is reproducible: its dates come from SOURCE_DATE_EPOCH or the commit.\n\nOptions:\n",
     );
     for (name, arg, help) in OPTIONS {
         let left = if arg.is_empty() {
@@ -90,8 +91,8 @@ pub fn usage() -> String {
     s
 }
 
-/// The platform folders `--platform` accepts: the host's, and win64 from x86-64 Linux
-/// (the Windows route, build/launcher/src/windows.rs).
+/// The platform folders `--platform` accepts: the host's, and win64 and darwin64 from x86-64
+/// Linux (the routes of build/launcher/src/windows.rs and macos.rs).
 pub const PLATFORMS: &[&str] = &["linux64", "win64", "darwin64"];
 
 /// Levenshtein distance, for "did you mean".

@@ -11,6 +11,7 @@ from fmu_driver import FMU_PATH, ROOT
 
 LIB = "binaries/linux64/DEActuator.so"
 WIN_LIB = "binaries/win64/DEActuator.dll"
+MAC_LIB = "binaries/darwin64/DEActuator.dylib"
 OPTIONS = ["--out", "--write-model-description", "--print-variable-table", "--cross-check", "--profiling",
            "--host-build", "--platform", "--merge", "--help"]
 
@@ -44,7 +45,6 @@ def test_help_lists_every_option():
     (["--platform", "win64,win64"], "--platform: win64 given twice"),
     (["--platform"], "--platform needs a list of platform folders"),
     (["--platform", "win64"], "--platform win64: the host's folder linux64 must be among them"),
-    (["--platform", "linux64,darwin64"], "--platform darwin64: it cannot be built on this machine (linux64)"),
     (["--merge", "a.fmu", "b.fmu", "--platform", "win64"], "--merge builds nothing and takes only --out, not --platform"),
 ])
 def test_bad_command_lines_fail_with_a_message(args, message):
@@ -73,11 +73,11 @@ def rewrite(src, dst, drop=(), add=None, change=None):
 
 @pytest.fixture(scope="module")
 def platforms(tmp_path_factory):
-    """The packaged FMU (linux64 and win64) split in two: one with linux64 only, one with win64
-    only; the two differ only in their platform folders, like FMUs built on two machines."""
+    """The packaged FMU (linux64, win64, darwin64) split in two: one without win64, one without
+    linux64; the two differ only in their platform folders, like FMUs built on two machines."""
     d = tmp_path_factory.mktemp("merge")
     with zipfile.ZipFile(FMU_PATH) as z:
-        assert {LIB, WIN_LIB} <= set(z.namelist()), "cargo fmu writes linux64 and win64"
+        assert {LIB, WIN_LIB, MAC_LIB} <= set(z.namelist()), "cargo fmu writes linux64, win64 and darwin64"
     linux = rewrite(FMU_PATH, d / "linux.fmu", drop={WIN_LIB})
     win = rewrite(FMU_PATH, d / "win.fmu", drop={LIB})
     return d, linux, win
