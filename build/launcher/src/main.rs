@@ -89,23 +89,40 @@ fn run() -> Result<ExitCode, String> {
             packager.env_remove(darwin_env(folder, role));
         }
     }
-    if packaging && host != "win64" && platforms.iter().any(|p| p == "win64") {
-        let dll = windows::build(
-            &root,
-            &target_dir.join("fmu-build-win64"),
-            &tools_dir,
-            route.profile,
-        )?;
-        packager.env("DEACTUATOR_FMU_WIN64_LIB", dll);
+    // The win64 and darwin64 routes build side by side: each ends with the serial compile of
+    // the FMU crate (one codegen unit), which the other's work fills in.
+    let win64 = packaging && host != "win64" && platforms.iter().any(|p| p == "win64");
+    let darwin64 = packaging && host != "darwin64" && platforms.iter().any(|p| p == "darwin64");
+    let (dll, thin) = std::thread::scope(|s| {
+        let darwin = darwin64.then(|| {
+            s.spawn(|| {
+                macos::build(
+                    &root,
+                    &target_dir.join("fmu-build-darwin64"),
+                    &tools_dir,
+                    route.profile,
+                )
+            })
+        });
+        let dll = win64.then(|| {
+            windows::build(
+                &root,
+                &target_dir.join("fmu-build-win64"),
+                &tools_dir,
+                route.profile,
+            )
+        });
+        let thin = darwin.map(|h| {
+            h.join()
+                .unwrap_or_else(|_| Err("the darwin64 build stopped".into()))
+        });
+        (dll, thin)
+    });
+    if let Some(dll) = dll {
+        packager.env("DEACTUATOR_FMU_WIN64_LIB", dll?);
     }
-    if packaging && host != "darwin64" && platforms.iter().any(|p| p == "darwin64") {
-        let thin = macos::build(
-            &root,
-            &target_dir.join("fmu-build-darwin64"),
-            &tools_dir,
-            route.profile,
-        )?;
-        for t in thin {
+    if let Some(thin) = thin {
+        for t in thin? {
             packager.env(darwin_env(t.fmi3_folder, "LIB"), t.plant);
             packager.env(darwin_env(t.fmi3_folder, "CONTROLLER"), t.controller);
         }
