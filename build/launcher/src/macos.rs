@@ -214,10 +214,59 @@ pub fn build(
 mod tests {
     use super::*;
 
+    /// Runs the wrapper of x86_64 with a stand-in for zig's cc that logs its arguments, one
+    /// line per run, and returns the lines.
+    fn links(dir: &Path, args: &[&str], strip: &str) -> Vec<String> {
+        use std::os::unix::fs::PermissionsExt;
+        let log = dir.join("log");
+        let _ = std::fs::remove_file(&log);
+        let cc = dir.join("cc");
+        std::fs::write(
+            &cc,
+            format!("#!/bin/sh\necho \"$*\" >> '{}'\n", log.display()),
+        )
+        .unwrap();
+        let wrapper = dir.join("linker");
+        std::fs::write(&wrapper, linker_wrapper("x86_64-apple-darwin")).unwrap();
+        for p in [&cc, &wrapper] {
+            std::fs::set_permissions(p, std::fs::Permissions::from_mode(0o755)).unwrap();
+        }
+        let status = Command::new(&wrapper)
+            .args(args)
+            .env("CC_x86_64_apple_darwin", &cc)
+            .env("DEACTUATOR_DARWIN64_STRIP", strip)
+            .status()
+            .unwrap();
+        assert!(status.success());
+        std::fs::read_to_string(&log)
+            .unwrap()
+            .lines()
+            .map(String::from)
+            .collect()
+    }
+
     #[test]
-    fn the_wrapper_reads_the_zig_wrapper_of_its_target() {
-        let w = linker_wrapper("x86_64-apple-darwin");
-        assert!(w.contains("cc=\"$CC_x86_64_apple_darwin\""), "{w}");
-        assert!(w.contains("@rpath/DEActuator.dylib") && w.contains("@rpath/DEController.dylib"));
+    fn the_fmu_library_is_linked_twice_with_the_two_install_names() {
+        let dir = std::env::temp_dir().join(format!("macos-wrapper-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = "/t/deps/libde_actuator.dylib";
+        let lines = links(
+            &dir,
+            &["-arch", "x86_64", "a b.o", "-o", out, "-lSystem"],
+            "1",
+        );
+        assert_eq!(
+            lines,
+            [
+                "-arch x86_64 a b.o -o /t/deps/DEController.dylib -lSystem -Wl,-x -Wl,-S -Wl,-install_name,@rpath/DEController.dylib",
+                "-arch x86_64 a b.o -o /t/deps/libde_actuator.dylib -lSystem -Wl,-x -Wl,-S -Wl,-install_name,@rpath/DEActuator.dylib",
+            ]
+        );
+        // Without the profile's strip, the symbols stay; any other link passes through as it is.
+        let lines = links(&dir, &["x.o", "-o", out], "0");
+        assert!(lines.iter().all(|l| !l.contains("-Wl,-x")), "{lines:?}");
+        let lines = links(&dir, &["x.o", "-o", "/t/deps/build_script"], "1");
+        assert_eq!(lines, ["x.o -o /t/deps/build_script"]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
