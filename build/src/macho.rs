@@ -26,10 +26,17 @@ pub const MIN_OS: u32 = 11 << 16;
 /// The alignment of each slice in the universal file: 2^14, the arm64 page size.
 pub const FAT_ALIGN: u32 = 14;
 
-/// Symbols zig's linker always exports from a dylib beside the crate's own: the Mach-O header
-/// of the image, under its two names (with `-Zdefault-visibility=hidden` and rustc's export
-/// list, nothing else is exported).
-pub const LINKER_EXPORTS: &[&str] = &["__mh_dylib_header", "___dso_handle"];
+/// What the FMU library exports beside the FMI functions (with `-Zdefault-visibility=hidden`
+/// nothing else): the Mach-O header of the image under its two names, which zig's linker
+/// always exports from a dylib, and the two weak definitions of the Rust standard library's
+/// `@available` support (`std::sys::platform_version`), which it defines public for C code
+/// linked with it.
+pub const ALWAYS_EXPORTED: &[&str] = &[
+    "__mh_dylib_header",
+    "___dso_handle",
+    "___isOSVersionAtLeast",
+    "___isPlatformVersionAtLeast",
+];
 
 /// What the checks found, for the log line.
 #[derive(Debug, PartialEq)]
@@ -129,8 +136,14 @@ pub fn check_universal(fat: &[u8], thin: &[&[u8]]) -> Result<(), String> {
 }
 
 /// Checks the thin dylib `data` against the exported C names `expected` (without Mach-O's
-/// leading underscore) and the install name `install_name`.
-pub fn check_dylib(data: &[u8], expected: &[&str], install_name: &str) -> Result<Summary, String> {
+/// leading underscore), the other exported symbols `extra` (as Mach-O spells them) and the
+/// install name `install_name`.
+pub fn check_dylib(
+    data: &[u8],
+    expected: &[&str],
+    extra: &[&str],
+    install_name: &str,
+) -> Result<Summary, String> {
     let (arch, _, _) = cpu(data)?;
     let file = MachOFile64::<Endianness>::parse(data)
         .map_err(|e| format!("not a 64-bit Mach-O file: {e}"))?;
@@ -230,7 +243,7 @@ pub fn check_dylib(data: &[u8], expected: &[&str], install_name: &str) -> Result
     let want: BTreeSet<String> = expected
         .iter()
         .map(|n| format!("_{n}"))
-        .chain(LINKER_EXPORTS.iter().map(|s| s.to_string()))
+        .chain(extra.iter().map(|s| s.to_string()))
         .collect();
     let (off, size) = trie.ok_or("the dylib has no export trie")?;
     let bytes = range(data, off, size).ok_or("the export trie lies outside the file")?;
@@ -575,6 +588,8 @@ mod tests {
     const X86_64: &[u8] = include_bytes!("../../tests/data/macho/good-x86_64.dylib");
     const NAME: &str = "@rpath/good.dylib";
     const EXPORTS: &[&str] = &["fmi2GetVersionFixture"];
+    // zig's linker exports these from every dylib, the C fixture too.
+    const LINKER_EXPORTS: &[&str] = ALWAYS_EXPORTED.split_at(2).0;
 
     fn hex(b: &[u8]) -> String {
         b.iter().map(|x| format!("{x:02x}")).collect()
@@ -605,7 +620,7 @@ mod tests {
 
     #[test]
     fn good_dylibs_pass_and_the_arm64_signature_is_verified() {
-        let s = check_dylib(ARM64, EXPORTS, NAME).unwrap();
+        let s = check_dylib(ARM64, EXPORTS, LINKER_EXPORTS, NAME).unwrap();
         assert_eq!(s.arch, "arm64");
         assert_eq!(s.exports, 1 + LINKER_EXPORTS.len());
         let (pages, id) = s.signature.unwrap();
@@ -613,7 +628,7 @@ mod tests {
         // are arm64's 16 kB.
         assert_eq!(pages, 49_392usize.div_ceil(16_384));
         assert_eq!(id, "good-aarch64.dylib");
-        let s = check_dylib(X86_64, EXPORTS, NAME).unwrap();
+        let s = check_dylib(X86_64, EXPORTS, LINKER_EXPORTS, NAME).unwrap();
         assert_eq!(s.arch, "x86_64");
     }
 
@@ -631,14 +646,14 @@ mod tests {
         let (at, _) = object::ObjectSection::file_range(&text).unwrap();
         let mut bad = ARM64.to_vec();
         bad[at as usize] ^= 1;
-        let e = check_dylib(&bad, EXPORTS, NAME).unwrap_err();
+        let e = check_dylib(&bad, EXPORTS, LINKER_EXPORTS, NAME).unwrap_err();
         let page = at as usize / 16_384;
         assert!(e.contains(&format!("does not match page {page} ")), "{e}");
         // A changed byte of the signature's own page hashes is found too.
         let mut bad = ARM64.to_vec();
         let last = bad.len() - 40;
         bad[last] ^= 0xff;
-        assert!(check_dylib(&bad, EXPORTS, NAME).is_err());
+        assert!(check_dylib(&bad, EXPORTS, LINKER_EXPORTS, NAME).is_err());
     }
 
     #[test]
@@ -647,13 +662,13 @@ mod tests {
         let mut bad = ARM64.to_vec();
         let at = find(&bad, &macho::LC_CODE_SIGNATURE.to_le_bytes()[..]);
         bad[at..at + 4].copy_from_slice(&macho::LC_NOTE.to_le_bytes());
-        let e = check_dylib(&bad, EXPORTS, NAME).unwrap_err();
+        let e = check_dylib(&bad, EXPORTS, LINKER_EXPORTS, NAME).unwrap_err();
         assert!(e.contains("no code signature"), "{e}");
     }
 
     #[test]
     fn the_install_name_the_libraries_and_the_minimum_os_are_checked() {
-        let e = check_dylib(ARM64, EXPORTS, "@rpath/DEActuator.dylib").unwrap_err();
+        let e = check_dylib(ARM64, EXPORTS, LINKER_EXPORTS, "@rpath/DEActuator.dylib").unwrap_err();
         assert!(
             e.contains("install name (LC_ID_DYLIB) is [\"@rpath/good.dylib\"]"),
             "{e}"
@@ -661,7 +676,7 @@ mod tests {
         let mut bad = ARM64.to_vec();
         let at = find(&bad, b"/usr/lib/libSystem.B.dylib");
         bad[at + 19] = b'C';
-        let e = check_dylib(&bad, EXPORTS, NAME).unwrap_err();
+        let e = check_dylib(&bad, EXPORTS, LINKER_EXPORTS, NAME).unwrap_err();
         assert!(e.contains("links [\"/usr/lib/libSystem.C.dylib\"]"), "{e}");
         // minos 11.0.0 -> 12.0.0 in LC_BUILD_VERSION (cmd, cmdsize, platform, minos).
         let mut bad = ARM64.to_vec();
@@ -670,18 +685,24 @@ mod tests {
         lc.extend(macho::PLATFORM_MACOS.to_le_bytes());
         let at = find(&bad, &lc) + 12;
         bad[at..at + 4].copy_from_slice(&(12u32 << 16).to_le_bytes());
-        let e = check_dylib(&bad, EXPORTS, NAME).unwrap_err();
+        let e = check_dylib(&bad, EXPORTS, LINKER_EXPORTS, NAME).unwrap_err();
         assert!(e.contains("minos 12.0.0"), "{e}");
     }
 
     #[test]
     fn exports_must_be_exactly_the_fmi_functions() {
-        let e = check_dylib(ARM64, &["fmi2GetVersionFixture", "fmi2DoStep"], NAME).unwrap_err();
+        let e = check_dylib(
+            ARM64,
+            &["fmi2GetVersionFixture", "fmi2DoStep"],
+            LINKER_EXPORTS,
+            NAME,
+        )
+        .unwrap_err();
         assert!(
             e.contains("export trie differs") && e.contains("missing [\"_fmi2DoStep\"]"),
             "{e}"
         );
-        let e = check_dylib(ARM64, &[], NAME).unwrap_err();
+        let e = check_dylib(ARM64, &[], LINKER_EXPORTS, NAME).unwrap_err();
         assert!(e.contains("not FMI [\"_fmi2GetVersionFixture\"]"), "{e}");
     }
 

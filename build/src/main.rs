@@ -285,17 +285,23 @@ fn darwin64() -> Result<Option<Darwin>, String> {
         ] {
             let p = PathBuf::from(std::env::var_os(var(arch, role)).unwrap_or_default());
             let data = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-            let s = macho::check_dylib(&data, &names, &format!("@rpath/{model}.dylib"))
-                .map_err(|e| format!("{}: {e}", p.display()))?;
+            let s = macho::check_dylib(
+                &data,
+                &names,
+                macho::ALWAYS_EXPORTED,
+                &format!("@rpath/{model}.dylib"),
+            )
+            .map_err(|e| format!("{}: {e}", p.display()))?;
             let signed = match &s.signature {
                 Some((pages, id)) => format!("ad-hoc signature of {pages} pages valid ({id})"),
                 None => "unsigned".into(),
             };
             eprintln!(
-                "cargo fmu: darwin64 {model} {}: {} bytes, exports the {} FMI functions, links only {}, macOS 11.0, {signed}",
+                "cargo fmu: darwin64 {model} {}: {} bytes, exports the {} FMI functions (and {}), links only {}, macOS 11.0, {signed}",
                 s.arch,
                 data.len(),
-                s.exports,
+                s.exports - macho::ALWAYS_EXPORTED.len(),
+                macho::ALWAYS_EXPORTED.join(", "),
                 macho::LIBSYSTEM
             );
             if role == "LIB" {

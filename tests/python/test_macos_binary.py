@@ -30,8 +30,9 @@ FAT = {
     "DEController.fmu": ("binaries/darwin64/DEController.dylib", "@rpath/DEController.dylib"),
 }
 THIN = {"x86_64": "binaries/x86_64-darwin/DEActuator.dylib", "arm64": "binaries/aarch64-darwin/DEActuator.dylib"}
-# zig's linker exports the image's Mach-O header under two names beside the crate's functions.
-LINKER_SYMBOLS = {"__mh_dylib_header", "___dso_handle"}
+# Exported beside the FMI functions: the image's Mach-O header under its two names (zig's
+# linker), and the weak `@available` helpers of the Rust standard library.
+LINKER_SYMBOLS = {"__mh_dylib_header", "___dso_handle", "___isOSVersionAtLeast", "___isPlatformVersionAtLeast"}
 CPU = {lief.MachO.Header.CPU_TYPE.X86_64: "x86_64", lief.MachO.Header.CPU_TYPE.ARM64: "arm64"}
 LOAD = {lief.MachO.LoadCommand.TYPE.LOAD_DYLIB, lief.MachO.LoadCommand.TYPE.LOAD_WEAK_DYLIB,
         lief.MachO.LoadCommand.TYPE.REEXPORT_DYLIB, lief.MachO.LoadCommand.TYPE.LAZY_LOAD_DYLIB,
