@@ -70,6 +70,9 @@ pub fn install(
     tools: &[&str],
     elsewhere: &str,
 ) -> Result<(), String> {
+    // The routes build side by side: one apt at a time (the second then finds its packages).
+    static APT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = APT.lock().unwrap_or_else(|e| e.into_inner());
     if std::env::consts::OS != "linux" || std::env::consts::ARCH != "x86_64" {
         return Err(format!(
             "the {route} route builds on x86-64 Linux (Debian), not on {} {}; {elsewhere}",
