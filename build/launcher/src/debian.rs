@@ -144,6 +144,20 @@ pub fn install(
     Ok(())
 }
 
+/// Debian's cargo with Debian's rustc, allowed the unstable `-Zbuild-std`, in `root`; without
+/// rustup's wrappers and toolchain choice, which are not for this cargo.
+pub fn cargo(root: &Path) -> Command {
+    let mut cmd = Command::new(CARGO);
+    cmd.current_dir(root)
+        .env("RUSTC", RUSTC)
+        .env("RUSTC_BOOTSTRAP", "1")
+        .env_remove("RUSTC_WRAPPER")
+        .env_remove("RUSTC_WORKSPACE_WRAPPER")
+        .env_remove("RUSTUP_TOOLCHAIN")
+        .env_remove("RUSTDOC");
+    cmd
+}
+
 /// Writes the wrapper script `name` with `text` into `tools_dir/<route>/` (again when it
 /// changed) and returns its path.
 pub fn wrapper(

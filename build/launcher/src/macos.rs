@@ -20,7 +20,6 @@
 
 use crate::debian::{CARGO, RUSTC, STD_SOURCE};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// The Rust targets of the route and their FMI 3.0 platform folders.
 pub const TARGETS: [(&str, &str); 2] = [
@@ -124,9 +123,8 @@ pub fn build(
     let path = std::env::var_os("PATH").unwrap_or_default();
     let mut paths = vec![venv.join("bin")];
     paths.extend(std::env::split_paths(&path));
-    let mut cmd = Command::new(CARGO);
-    cmd.current_dir(root)
-        .args(["zigbuild", "--quiet", "--locked", "--profile", profile])
+    let mut cmd = crate::debian::cargo(root);
+    cmd.args(["zigbuild", "--quiet", "--locked", "--profile", profile])
         .args(["-p", "de-actuator", "--lib", "-Zbuild-std=std,panic_unwind"]);
     for (target, _) in TARGETS {
         cmd.args(["--target", target]);
@@ -155,8 +153,6 @@ pub fn build(
             "PATH",
             std::env::join_paths(paths).map_err(|e| e.to_string())?,
         )
-        .env("RUSTC", RUSTC)
-        .env("RUSTC_BOOTSTRAP", "1")
         .env("MACOSX_DEPLOYMENT_TARGET", DEPLOYMENT_TARGET)
         // The linker strips (the wrapper), not rustc: a strip after the link would need
         // rust-objcopy and would have to sign again.
@@ -174,11 +170,6 @@ pub fn build(
         // The zig wrappers are cargo-zigbuild's own, for these targets.
         .env_remove("CC_aarch64_apple_darwin")
         .env_remove("CC_x86_64_apple_darwin")
-        // rustup's wrappers and toolchain choice are not for this cargo.
-        .env_remove("RUSTC_WRAPPER")
-        .env_remove("RUSTC_WORKSPACE_WRAPPER")
-        .env_remove("RUSTUP_TOOLCHAIN")
-        .env_remove("RUSTDOC")
         .status()
         .map_err(|e| format!("cannot run {CARGO} zigbuild: {e}"))?;
     if !status.success() {
@@ -213,6 +204,7 @@ pub fn build(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::process::Command;
 
     /// Runs the wrapper of x86_64 with a stand-in for zig's cc that logs its arguments, one
     /// line per run, and returns the lines.

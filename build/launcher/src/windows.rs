@@ -26,7 +26,6 @@
 
 use crate::debian::{CARGO, RUSTC, STD_SOURCE};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// The Rust target of the route.
 pub const TARGET: &str = "x86_64-pc-windows-gnu";
@@ -135,15 +134,12 @@ pub fn build(
     eprintln!(
         "cargo fmu: building win64 with Debian's Rust ({TARGET}, -Zbuild-std; the first build compiles the standard library: minutes)"
     );
-    let status = Command::new(CARGO)
-        .current_dir(root)
+    let status = crate::debian::cargo(root)
         .args(["build", "--quiet", "--locked", "--profile", profile])
         .args(["-p", "de-actuator", "--lib"])
         .args(["-Zbuild-std=std,panic_unwind", "--target", TARGET])
         .arg("--target-dir")
         .arg(&target_dir)
-        .env("RUSTC", RUSTC)
-        .env("RUSTC_BOOTSTRAP", "1")
         .env(
             format!(
                 "CARGO_TARGET_{}_LINKER",
@@ -154,11 +150,6 @@ pub fn build(
         .env("DEACTUATOR_WIN64_TARGET_DIR", &target_dir)
         .env("TMPDIR", &tmp)
         .env("CARGO_ENCODED_RUSTFLAGS", flags.join("\x1f"))
-        // rustup's wrappers and toolchain choice are not for this cargo.
-        .env_remove("RUSTC_WRAPPER")
-        .env_remove("RUSTC_WORKSPACE_WRAPPER")
-        .env_remove("RUSTUP_TOOLCHAIN")
-        .env_remove("RUSTDOC")
         .status()
         .map_err(|e| format!("cannot run {CARGO}: {e}"))?;
     if !status.success() {
