@@ -10,7 +10,7 @@
 //!   CodeDirectory's hash of every page of the file up to the signature, and of each special
 //!   slot, is recomputed ([`sha256`]) and compared.
 //!
-//! tests/macos/test_macho.py checks the packaged files again with a second parser (LIEF).
+//! tests/python/test_macos_binary.py checks the packaged files again with a second parser (LIEF).
 
 use object::macho;
 use object::read::macho::{FatArch, MachHeader, MachOFatFile32, MachOFile64};
