@@ -255,8 +255,10 @@ struct Darwin {
 }
 
 /// The slices of the universal files, in their order, and the variables that name them.
-const DARWIN_SLICES: [(&str, &str); 2] =
-    [("x86_64-darwin", "X86_64"), ("aarch64-darwin", "AARCH64")];
+const DARWIN_SLICES: [(&str, &str, &str); 2] = [
+    ("x86_64-darwin", "X86_64", "x86_64"),
+    ("aarch64-darwin", "AARCH64", "arm64"),
+];
 
 /// Reads the thin macOS libraries the launcher built, checks each from its Mach-O headers
 /// (it cannot be loaded here: `macho`), and makes and checks the universal files.
@@ -264,7 +266,7 @@ fn darwin64() -> Result<Option<Darwin>, String> {
     let var = |arch: &str, role: &str| format!("DEACTUATOR_FMU_DARWIN64_{arch}_{role}");
     let given = DARWIN_SLICES
         .iter()
-        .flat_map(|(_, a)| [var(a, "LIB"), var(a, "CONTROLLER")])
+        .flat_map(|(_, a, _)| [var(a, "LIB"), var(a, "CONTROLLER")])
         .filter(|v| std::env::var_os(v).is_some())
         .count();
     if given == 0 {
@@ -278,7 +280,7 @@ fn darwin64() -> Result<Option<Darwin>, String> {
         .collect();
     let mut thin = vec![];
     let mut controllers = vec![];
-    for (folder, arch) in DARWIN_SLICES {
+    for (folder, arch, cpu) in DARWIN_SLICES {
         for (role, model) in [
             ("LIB", model_description::MODEL_IDENTIFIER),
             ("CONTROLLER", de_actuator::controller_fmu::MODEL_IDENTIFIER),
@@ -292,6 +294,13 @@ fn darwin64() -> Result<Option<Darwin>, String> {
                 &format!("@rpath/{model}.dylib"),
             )
             .map_err(|e| format!("{}: {e}", p.display()))?;
+            if s.arch != cpu {
+                return Err(format!(
+                    "{}: an {} library, given for {folder}",
+                    p.display(),
+                    s.arch
+                ));
+            }
             let signed = match &s.signature {
                 Some((pages, id)) => format!("ad-hoc signature of {pages} pages valid ({id})"),
                 None => "unsigned".into(),
