@@ -1,7 +1,9 @@
 //! The module import graph of `src`: every `crate::` path in the code (imports, paths in
 //! expressions, `$crate::` in macros, and the crate-root macros a module calls, which belong
 //! to the module that defines them) is an edge from the module that writes it to the
-//! top-level module it names. Comments are not code and make no edge.
+//! top-level module it names, and so is every `super::` chain that climbs to the crate root.
+//! Comments and the contents of literals are not code and make no edge. A name for the crate
+//! root (`use crate as x`), through which no path could be followed, is refused.
 //!
 //! The layers below, lowest first, are the architecture (the physics knows nothing of the
 //! boundary; the faces sit on one scaffold and never on each other): an edge may only run
@@ -40,18 +42,19 @@ const LAYERS: &[&[&str]] = &[
     &["documentation"],
 ];
 
-/// The edges (from, to) of a tree of sources `(module, text)`, with their count; macros
-/// exported at the crate root count as the module that defines them.
-fn edges(
-    sources: &[(String, String)],
-    modules: &BTreeSet<String>,
-) -> BTreeMap<(String, String), usize> {
-    let code: Vec<(String, String)> = sources
+/// One source file: its top-level module, its depth below `src` (1 for `src/unit.rs` and
+/// `src/engine/mod.rs`, 2 for `src/engine/model.rs`) and its text.
+type Source = (String, usize, String);
+
+/// The edges (from, to) of a tree of sources, with their count; macros exported at the crate
+/// root count as the module that defines them.
+fn edges(sources: &[Source], modules: &BTreeSet<String>) -> BTreeMap<(String, String), usize> {
+    let code: Vec<(String, usize, String)> = sources
         .iter()
-        .map(|(m, text)| (m.clone(), strip_comments(text)))
+        .map(|(m, depth, text)| (m.clone(), *depth, strip_comments(text)))
         .collect();
     let mut macros = BTreeMap::new();
-    for (m, text) in &code {
+    for (m, _, text) in &code {
         let mut exported = false;
         for line in text.lines() {
             let line = line.trim();
@@ -66,8 +69,11 @@ fn edges(
         }
     }
     let mut out = BTreeMap::new();
-    for (from, text) in &code {
-        for to in crate_paths(text) {
+    for (from, depth, text) in &code {
+        for to in crate_paths(text)
+            .into_iter()
+            .chain(root_paths(text, *depth))
+        {
             let target = if modules.contains(&to) {
                 Some(to)
             } else {
@@ -81,25 +87,85 @@ fn edges(
     out
 }
 
-/// The text without its comments (`//` to the end of the line, outside string literals).
+/// The code of `text`: comments (`//` and nested `/* */`) removed, and the contents of string,
+/// raw string and char literals blanked, so that neither makes an edge; line breaks are kept.
 fn strip_comments(text: &str) -> String {
+    let c: Vec<char> = text.chars().collect();
     let mut out = String::with_capacity(text.len());
-    for line in text.lines() {
-        let mut in_str = false;
-        let mut prev = ' ';
-        let mut cut = line.len();
-        for (i, c) in line.char_indices() {
-            if c == '"' && prev != '\\' {
-                in_str = !in_str;
+    let mut i = 0;
+    let ident_before = |i: usize| i > 0 && (c[i - 1].is_ascii_alphanumeric() || c[i - 1] == '_');
+    while i < c.len() {
+        let next = c.get(i + 1).copied();
+        if c[i] == '/' && next == Some('/') {
+            while i < c.len() && c[i] != '\n' {
+                i += 1;
             }
-            if !in_str && c == '/' && prev == '/' {
-                cut = i - 1;
-                break;
+        } else if c[i] == '/' && next == Some('*') {
+            let mut depth = 0;
+            while i < c.len() {
+                if c[i] == '/' && c.get(i + 1) == Some(&'*') {
+                    depth += 1;
+                    i += 2;
+                } else if c[i] == '*' && c.get(i + 1) == Some(&'/') {
+                    depth -= 1;
+                    i += 2;
+                    if depth == 0 {
+                        break;
+                    }
+                } else {
+                    if c[i] == '\n' {
+                        out.push('\n');
+                    }
+                    i += 1;
+                }
             }
-            prev = c;
+        } else if c[i] == 'r' && !ident_before(i) && matches!(next, Some('"') | Some('#')) {
+            // A raw string r"..." or r#"..."#: up to the quote and as many hashes.
+            let mut j = i + 1;
+            while c.get(j) == Some(&'#') {
+                j += 1;
+            }
+            if c.get(j) != Some(&'"') {
+                out.push(c[i]);
+                i += 1;
+                continue;
+            }
+            let hashes = j - i - 1;
+            i = j + 1;
+            while i < c.len() && !(c[i] == '"' && (1..=hashes).all(|k| c.get(i + k) == Some(&'#')))
+            {
+                if c[i] == '\n' {
+                    out.push('\n');
+                }
+                i += 1;
+            }
+            i += 1 + hashes;
+            out.push_str("\"\"");
+        } else if c[i] == '"' {
+            i += 1;
+            while i < c.len() && c[i] != '"' {
+                if c[i] == '\n' {
+                    out.push('\n');
+                }
+                i += if c[i] == '\\' { 2 } else { 1 };
+            }
+            i += 1;
+            out.push_str("\"\"");
+        } else if c[i] == '\'' && next == Some('\\') {
+            // An escaped char literal ('\'', '\\', '\n', '\u{..}'): up to its closing quote.
+            i += 2;
+            while i < c.len() && c[i] != '\'' {
+                i += 1;
+            }
+            i += 1;
+            out.push_str("' '");
+        } else if c[i] == '\'' && c.get(i + 2) == Some(&'\'') {
+            i += 3; // a plain char literal such as '"'
+            out.push_str("' '");
+        } else {
+            out.push(c[i]); // code, a lifetime's quote included
+            i += 1;
         }
-        out.push_str(&line[..cut]);
-        out.push('\n');
     }
     out
 }
@@ -141,6 +207,56 @@ fn crate_paths(text: &str) -> Vec<String> {
             }
         } else {
             out.push(ident(tail).to_string());
+        }
+    }
+    out
+}
+
+/// The first segment after every `super::` chain of `text` that climbs to the crate root
+/// from a file at `depth` (`super::super::fmi2` in `src/engine/model.rs`). A chain written
+/// in an inline module (`mod tests`) climbs one module less than counted here, which can only
+/// add an edge, never hide one.
+fn root_paths(text: &str, depth: usize) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    while let Some(at) = rest.find("super::") {
+        let before = rest[..at].chars().next_back();
+        let mut tail = &rest[at..];
+        let mut climbs = 0;
+        while let Some(t) = tail.strip_prefix("super::") {
+            climbs += 1;
+            tail = t.trim_start();
+        }
+        rest = tail;
+        if before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_') || climbs < depth {
+            continue;
+        }
+        out.push(ident(tail).to_string());
+    }
+    out
+}
+
+/// Where a source names the crate root by another name (`use crate as x`, `crate::{self as
+/// x}`, `extern crate self as x`), through which no path could be followed.
+fn crate_aliases(sources: &[Source]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (m, _, text) in sources {
+        let code: String = strip_comments(text)
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        for alias in [
+            "crate as ",
+            "crate::{self as ",
+            "crate::{ self as ",
+            "crate self as ",
+        ] {
+            if code.contains(alias) {
+                out.push(format!(
+                    "{m} names the crate root by another name (`{}`)",
+                    alias.trim()
+                ));
+            }
         }
     }
     out
@@ -221,7 +337,7 @@ fn problems(edges: &BTreeMap<(String, String), usize>, modules: &BTreeSet<String
 }
 
 /// The sources of `src`: (top-level module, text) for every .rs file but lib.rs.
-fn sources() -> (Vec<(String, String)>, BTreeSet<String>) {
+fn sources() -> (Vec<Source>, BTreeSet<String>) {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut out = Vec::new();
     let mut modules = BTreeSet::new();
@@ -247,8 +363,15 @@ fn sources() -> (Vec<(String, String)>, BTreeSet<String>) {
                 continue;
             }
             modules.insert(module.clone());
+            let parts = rel.components().count();
+            let depth = if path.file_name().is_some_and(|n| n == "mod.rs") {
+                parts - 1
+            } else {
+                parts
+            };
             out.push((
                 module,
+                depth,
                 std::fs::read_to_string(&path).expect("utf-8 source"),
             ));
         }
@@ -265,7 +388,8 @@ fn imports_run_down_the_layers_and_never_in_a_cycle() {
     for ((from, to), n) in &graph {
         println!("  {from} -> {to}: {n}");
     }
-    let found = problems(&graph, &modules);
+    let mut found = problems(&graph, &modules);
+    found.extend(crate_aliases(&sources));
     assert!(found.is_empty(), "{}", found.join("\n"));
     // The graph is read at all: the faces import the scaffold.
     assert!(graph.contains_key(&("fmi2".to_string(), "face".to_string())));
@@ -279,7 +403,7 @@ fn the_checker_finds_back_imports_and_cycles() {
         .iter()
         .map(|s| s.to_string())
         .collect();
-    let src = |m: &str, t: &str| (m.to_string(), t.to_string());
+    let src = |m: &str, t: &str| (m.to_string(), 1, t.to_string());
     let clean = vec![
         src(
             "engine",
@@ -323,6 +447,51 @@ fn the_checker_finds_back_imports_and_cycles() {
             .any(|s| s.contains("fmi3 -> fmi2") && s.contains("sideways")),
         "{p:?}"
     );
+
+    // Paths that climb with super:: to the root; comments, strings and char literals that
+    // hide nothing: each must be seen.
+    for (depth, text) in [
+        (2, "use super::super::fmi2::exports::X;\n"),
+        (
+            1,
+            "let q = '\"'; let u = \"a//b\"; crate::face::boundary::x();\n",
+        ),
+        (
+            1,
+            "let q = '\\''; /* crate::model */ let u = r#\"x\"#; crate::face::x();\n",
+        ),
+        (
+            1,
+            "/* outer /* inner */ still a comment */ crate::fmi3::x();\n",
+        ),
+    ] {
+        let mut hidden = clean.clone();
+        hidden.push(("engine".to_string(), depth, text.to_string()));
+        let p = problems(&edges(&hidden, &modules), &modules);
+        assert!(
+            p.iter().any(|s| s.starts_with("engine -> f")),
+            "{text}: {p:?}"
+        );
+    }
+    // A super:: that stays inside its module, and crate:: in a comment or a string, make none.
+    let mut inside = clean.clone();
+    inside.push((
+        "engine".to_string(),
+        2,
+        "use super::face::X; // crate::face\n/* crate::fmi2 */ let s = \"crate::fmi3\";\n"
+            .to_string(),
+    ));
+    assert_eq!(edges(&inside, &modules).keys().count(), want.len());
+    // The crate root by another name is refused.
+    for text in [
+        "use crate as root;",
+        "use crate::{self as root, model};",
+        "extern crate self as r;",
+    ] {
+        let aliased = vec![src("engine", text)];
+        assert_eq!(crate_aliases(&aliased).len(), 1, "{text}");
+    }
+    assert!(crate_aliases(&clean).is_empty());
 
     let mut cyclic = clean;
     cyclic.push(src("model", "use crate::engine::Y;\n"));
