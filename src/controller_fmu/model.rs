@@ -317,10 +317,6 @@ mod tests {
     use crate::engine::table::TableModel;
     use crate::engine::values::Value;
 
-    fn set_meas(m: &mut ControllerModel, y: [f64; 2]) {
-        m.set_measurements(y);
-    }
-
     fn read(m: &mut ControllerModel, v: u32) -> f64 {
         let mut out = [0.0];
         m.get(&[v], &mut out, BaseType::Real, Phase::Running, |s, i| {
@@ -350,7 +346,7 @@ mod tests {
         for k in 0..400 {
             let t = k as f64 * 1e-3;
             let y = [0.004 * (7.0 * t).sin(), 0.3 * (3.0 * t).cos() - 0.2];
-            set_meas(&mut m, y);
+            m.set_measurements(y);
             let v1 = read(&mut m, vr::V1_CMD);
             let v2 = read(&mut m, vr::V2_CMD);
             embedded.on_events(t, y, [0.0; 2], 0.0);
@@ -371,22 +367,22 @@ mod tests {
         let mut m = ControllerModel::new();
         m.exit_initialization().unwrap();
         let cmds = |m: &mut ControllerModel| [read(m, vr::V1_CMD), read(m, vr::V2_CMD)];
-        set_meas(&mut m, [0.0, 1.0]);
+        m.set_measurements([0.0, 1.0]);
         let a = cmds(&mut m);
-        set_meas(&mut m, [0.0, -1.0]);
+        m.set_measurements([0.0, -1.0]);
         let b = cmds(&mut m);
         assert_ne!(
             a, b,
             "the first tick starts from the measurement set at t_0"
         );
         m.do_step(0.0, 1e-3).unwrap();
-        set_meas(&mut m, [0.0, 1.0]);
+        m.set_measurements([0.0, 1.0]);
         let a = cmds(&mut m);
-        set_meas(&mut m, [0.0, -1.0]);
+        m.set_measurements([0.0, -1.0]);
         let b = cmds(&mut m);
         assert_eq!(a, b, "tick 1 uses the measurement held since t_0");
         let mut twin = m.clone();
-        set_meas(&mut twin, [0.0, 1.0]);
+        twin.set_measurements([0.0, 1.0]);
         m.do_step(1e-3, 1e-3).unwrap();
         twin.do_step(1e-3, 1e-3).unwrap();
         assert_ne!(
@@ -410,8 +406,8 @@ mod tests {
             // Drift well beyond the summation's own: 3e-12 s below and above the grid.
             let t_b = t + if k % 2 == 0 { -3e-12 } else { 3e-12 } * (k > 0) as i32 as f64;
             let y = [0.004 * (7.0 * t).sin(), 0.3 * (3.0 * t).cos() - 0.2];
-            set_meas(&mut a, y);
-            set_meas(&mut b, y);
+            a.set_measurements(y);
+            b.set_measurements(y);
             assert_eq!(
                 read(&mut a, vr::V1_CMD),
                 read(&mut b, vr::V1_CMD),

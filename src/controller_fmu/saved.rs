@@ -17,7 +17,7 @@ use super::variables::{N_VARS, VARIABLES};
 use crate::control::observer::DesignError;
 use crate::control::{Clocks, ControlLoop, ControlState, ControlStateError};
 use crate::engine::error::{ConfigError, ValueProblem};
-use crate::engine::saved::{check_experiment, ExperimentError};
+use crate::engine::saved::{check_saved_experiment, ExperimentError};
 use crate::engine::table::STOP_TIME_EPS;
 use crate::engine::values::{value_problem, Value, Values};
 use crate::variables::{Causality, Kind};
@@ -89,7 +89,7 @@ pub enum ContentError {
     /// An output or calculated parameter is NaN or infinite.
     NotFinite { name: &'static str, value: f64 },
     /// The experiment, or the run's presence, breaks a rule of every model's state (the
-    /// plant's rules: [`check_experiment`]).
+    /// plant's rules: [`check_saved_experiment`]).
     Experiment(ExperimentError),
     /// The saved parameters do not make a valid configuration.
     Config(ConfigError),
@@ -335,7 +335,7 @@ impl ControllerSaved {
             }
         }
         let (start, stop) = (self.start_time, self.stop_time);
-        check_experiment(start, stop, self.dirty, self.run.is_some())
+        check_saved_experiment(start, stop, self.dirty, self.run.is_some())
             .map_err(ContentError::Experiment)?;
         let mut m = ControllerModel::new();
         m.values = values;
@@ -453,11 +453,14 @@ mod tests {
         for (stop, accepted) in [(t, true), (t - 0.5e-9, true), (t - 2e-9, false)] {
             let mut s = good.clone();
             s.stop_time = Some(stop);
-            assert_eq!(
-                s.into_model().is_ok(),
-                accepted,
-                "stop {stop} s, time {t} s"
-            );
+            match s.into_model() {
+                Ok(_) => assert!(accepted, "stop {stop} s, time {t} s: accepted"),
+                // Refused by the run-time rule, not by another one.
+                Err(e) => assert!(
+                    !accepted && matches!(e, ContentError::Time { .. }),
+                    "stop {stop} s, time {t} s: {e}"
+                ),
+            }
         }
     }
 

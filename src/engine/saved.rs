@@ -3,7 +3,7 @@
 //! state (an opaque code here) and wraps the whole in its envelope.
 
 use super::config::{validate, MAX_START_TIME};
-use super::error::{ConfigError, ValueProblem};
+use super::error::{ConfigError, CoreError, ValueProblem};
 use super::model::{Interface, Model, INTERPOLATED_INPUTS};
 use super::values::{value_problem, write_calculated, Value, Values};
 use crate::sim::{RestoreError, RunKind, SimState, Simulation};
@@ -147,21 +147,21 @@ impl std::fmt::Display for ExperimentError {
 }
 
 /// The rules of a saved experiment and run, the same for every model: the start time and
-/// stop time as setting up the experiment accepts them, and the initialization values
-/// unsettled (`dirty`) exactly when no run is saved (`has_run`).
-pub fn check_experiment(
+/// stop time as setting up the experiment accepts them (the same check,
+/// [`super::table::check_experiment`]), and the initialization values unsettled (`dirty`)
+/// exactly when no run is saved (`has_run`).
+pub fn check_saved_experiment(
     start: f64,
     stop: Option<f64>,
     dirty: bool,
     has_run: bool,
 ) -> Result<(), ExperimentError> {
-    if start.is_nan() || start.abs() > MAX_START_TIME {
-        return Err(ExperimentError::StartTime(start));
-    }
-    if let Some(stop) = stop {
-        if !(stop.is_finite() && stop >= start) {
-            return Err(ExperimentError::StopTime { stop, start });
+    match super::table::check_experiment(start, stop) {
+        Err(CoreError::StartTime { value, .. }) => return Err(ExperimentError::StartTime(value)),
+        Err(CoreError::StopTime { start, stop }) => {
+            return Err(ExperimentError::StopTime { stop, start })
         }
+        _ => {}
     }
     match (dirty, has_run) {
         (true, true) => Err(ExperimentError::UnsettledRun),
@@ -294,7 +294,7 @@ impl Saved {
                 terminated: self.terminated,
             });
         }
-        check_experiment(
+        check_saved_experiment(
             self.start_time,
             self.stop_time,
             self.dirty,

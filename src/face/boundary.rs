@@ -670,12 +670,7 @@ fn deserialize_controller<F: Face>(
         F::STEPPING,
         F::TERMINATED,
     ];
-    let none = Entered {
-        mine: &[],
-        running: &[],
-        ended: &[],
-        only_ended: &[],
-    };
+    let none = Entered::NONE;
     let table = CallStates {
         coded: F::CODED,
         co_simulation: Entered {

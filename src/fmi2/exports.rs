@@ -382,8 +382,9 @@ instance_fn!(
         }
         match kind {
             FMI2_DO_STEP_STATUS => {
+                let status = inst.last_step_status() as c_int;
                 // SAFETY: a non-NULL pointer to the importer's fmi2Status.
-                unsafe { *value = inst.last_step_status() as c_int };
+                unsafe { *value = status };
                 Status::Ok
             }
             _ => status_kind_mismatch(inst, Func::GetStatus, kind, "fmi2DoStepStatus"),
@@ -415,8 +416,9 @@ instance_fn!(
         }
         match kind {
             FMI2_LAST_SUCCESSFUL_TIME => {
+                let time = inst.last_successful_time();
                 // SAFETY: a non-NULL pointer to the importer's fmi2Real.
-                unsafe { *value = inst.last_successful_time() };
+                unsafe { *value = time };
                 Status::Ok
             }
             _ => {

@@ -18,6 +18,16 @@ pub struct Entered<'a, S> {
     pub only_ended: &'a [S],
 }
 
+impl<S> Entered<'_, S> {
+    /// An interface that the face does not have: it enters no state.
+    pub const NONE: Self = Entered {
+        mine: &[],
+        running: &[],
+        ended: &[],
+        only_ended: &[],
+    };
+}
+
 /// A face's table of call states for saved states.
 pub struct CallStates<'a, S> {
     /// The call states by their code in the payload.
@@ -123,12 +133,7 @@ mod tests {
     /// name of the instance, carried typed (prefix and interface) and worded once.
     #[test]
     fn a_state_never_entered_names_the_instance() {
-        let none = Entered {
-            mine: &[],
-            running: &[],
-            ended: &[],
-            only_ended: &[],
-        };
+        let none = Entered::NONE;
         let table = CallStates {
             coded: &[S::A, S::B],
             co_simulation: Entered {
