@@ -5,7 +5,10 @@
 use super::config::validate;
 use super::error::{CoreError, StepError, ValueError};
 use super::table::{check_step, table_model, Table};
-use super::values::{inputs_of, write_outputs, write_step_outputs, Value, Values, REAL_OUTPUTS};
+use super::values::{
+    inputs_of, write_outputs, write_step_outputs, write_stopped_step_outputs, Value, Values,
+    REAL_OUTPUTS,
+};
 use crate::model::StrokeError;
 use crate::sim::{
     self, EventResult, Inputs, MeInputs, MotionMode, Simulation, StartError, N_EVENT_INDICATORS,
@@ -497,18 +500,13 @@ impl Model {
         let sim = self.sim.as_mut().ok_or(CoreError::NoRun)?;
         let result = sim.do_step(t + h, &inputs);
         // The outputs at the end of the step, from the inputs the step integrated. A step
-        // that stopped where it began, because its inputs cannot be evaluated there (an
-        // infinite acceleration (F_ext_in - F_act) / m), keeps the outputs that are valid at
-        // that time, those of the step before: none of the run's results is ever infinite.
-        let stuck = match &result {
-            Err(e) if e.time == now => {
-                let o = sim.outputs(&inputs);
-                REAL_OUTPUTS.iter().any(|(_, get)| !get(&o).is_finite())
-            }
-            _ => false,
-        };
-        if !stuck {
-            write_step_outputs(&mut self.values, sim, &inputs);
+        // that stopped early writes each output that is finite at the time it stopped; one
+        // that is not (an overflow of absurd inputs or parameters, such as an infinite
+        // acceleration (F_ext_in - F_act) / m) keeps its last value: none of the run's
+        // results is ever infinite, and a state saved there restores.
+        match &result {
+            Ok(()) => write_step_outputs(&mut self.values, sim, &inputs),
+            Err(_) => write_stopped_step_outputs(&mut self.values, sim, &inputs),
         }
         self.clear_derivatives();
         match result {
@@ -846,5 +844,64 @@ mod tests {
         me.enter_initialization();
         me.exit_initialization().unwrap();
         assert!(!me.get_reals_fast(&vrs, &mut out, Phase::Running));
+    }
+
+    /// A step that stops at the stroke after it began, at a state whose outputs overflow
+    /// (position mode, m = 1e10 kg, an imposed acceleration ramp of 1e308 m/s^3: F_int =
+    /// m delta_ddot = inf at the stop), writes no output that is not finite: each keeps its
+    /// last value, so that the saved state restores and the run's outputs stay finite.
+    #[test]
+    fn a_stop_past_the_start_writes_only_finite_outputs() {
+        use crate::engine::saved::Saved;
+        let mut m = Model::new(Interface::CoSimulation);
+        m.setup_experiment(0.0, None).unwrap();
+        m.enter_initialization();
+        let reals = [
+            (vr::MOTION_MODE, None),
+            (vr::M, Some(1e10)),
+            (vr::DELTA_IN, Some(0.019)),
+        ];
+        for (v, x) in reals {
+            match x {
+                Some(x) => m.set(&[v], |_| Value::Real(x), BaseType::Real, Phase::Configuring),
+                None => m.set(
+                    &[v],
+                    |_| Value::Int(2),
+                    BaseType::Integer,
+                    Phase::Configuring,
+                ),
+            }
+            .unwrap();
+        }
+        m.exit_initialization().unwrap();
+        m.do_step(0.0, 1e-3).unwrap();
+        let before: Vec<f64> = REAL_OUTPUTS
+            .iter()
+            .map(|(v, _)| m.values.real(*v))
+            .collect();
+        // delta_in leaves the stroke 1e-4 s into the step; delta_dot_in's acceleration grows
+        // as 1e308 (t - t0) m/s^2, 1e304 there.
+        m.set_input_derivatives(&[vr::DELTA_IN], &[1], &[10.0])
+            .unwrap();
+        m.set_input_derivatives(&[vr::DELTA_DOT_IN], &[2], &[1e308])
+            .unwrap();
+        let inputs = m.inputs(1e-3);
+        let stop = m
+            .do_step(1e-3, 1e-3)
+            .unwrap()
+            .expect("stopped at the stroke");
+        assert!(stop.time > 1e-3 && stop.time < 1.2e-3, "{stop:?}");
+        let sim = m.sim.as_ref().unwrap();
+        let at_stop = sim.outputs(&inputs);
+        assert!(!at_stop.f_int.is_finite(), "{at_stop:?}");
+        for (k, (v, get)) in REAL_OUTPUTS.iter().enumerate() {
+            let x = m.values.real(*v);
+            let name = vars::by_vr(*v).unwrap().name;
+            assert!(x.is_finite(), "{name} = {x}");
+            if !get(&at_stop).is_finite() {
+                assert_eq!(x, before[k], "{name} keeps its last value");
+            }
+        }
+        assert!(Saved::of(&m, 3).into_model(Interface::CoSimulation).is_ok());
     }
 }

@@ -252,6 +252,22 @@ pub fn write_step_outputs(values: &mut Values, sim: &Simulation, inputs: &Inputs
     write_output_values(values, &sim.outputs(inputs));
 }
 
+/// After a step that stopped early (at the stroke): the outputs at the time it stopped, each
+/// where it is finite; one that is not (an overflow of the inputs or parameters there) keeps
+/// its last value, which is finite, as every output of a run is.
+pub fn write_stopped_step_outputs(values: &mut Values, sim: &Simulation, inputs: &Inputs) {
+    let o = sim.outputs(inputs);
+    for (&i, (_, get)) in REAL_OUTPUT_INDEX.iter().zip(REAL_OUTPUTS) {
+        let x = get(&o);
+        if x.is_finite() {
+            values.reals[i] = x;
+        }
+    }
+    for (v, get) in BOOL_OUTPUTS {
+        values.set_bool(*v, get(&o));
+    }
+}
+
 fn write_output_values(values: &mut Values, o: &Outputs) {
     write_real_outputs(&mut values.reals, o);
     for (v, get) in BOOL_OUTPUTS {
