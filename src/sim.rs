@@ -116,6 +116,25 @@ pub struct StepError {
     pub cause: StrokeError,
 }
 
+/// Why [`Simulation::do_step`] stopped before the end of the step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepStop {
+    /// The stroke or the mechanism's range was left (a Discard): the run ends.
+    Stroke(StepError),
+    /// The step took more substeps than its bound [`Simulation::max_substeps`] (`max`): an
+    /// internal invariant failed (unreachable, see there), the FMU's fault, not the
+    /// model's. The run stopped at `time`, the end of its last substep, where every result
+    /// is valid.
+    SubstepBound { time: f64, max: f64 },
+}
+
+#[cfg(test)]
+thread_local! {
+    /// A substep bound that replaces [`Simulation::max_substeps`] in this thread's tests, to
+    /// reach the unreachable [`StepStop::SubstepBound`].
+    pub(crate) static SUBSTEP_BOUND_FOR_TESTS: Cell<Option<f64>> = const { Cell::new(None) };
+}
+
 /// Why a run cannot start ([`Simulation::new`]).
 #[derive(Clone, Debug, PartialEq)]
 pub enum StartError {
@@ -605,6 +624,10 @@ impl Simulation {
     /// strictly increases, so there are at most ceil(span / period) + 1 of each kind in it,
     /// plus the end. [`Self::do_step`] stops (an error) rather than take more.
     pub fn max_substeps(&self, span: f64) -> f64 {
+        #[cfg(test)]
+        if let Some(max) = SUBSTEP_BOUND_FOR_TESTS.with(Cell::get) {
+            return max;
+        }
         let c = &self.cfg.control;
         [self.cfg.max_step, c.sensor.ts, c.ts]
             .iter()
@@ -625,7 +648,7 @@ impl Simulation {
     /// the master cut its steps. If the stroke would be left, the run stops at the last
     /// admissible time (to within 1e-12 s, by bisection) and reports it; every result up to
     /// there stays valid.
-    pub fn do_step(&mut self, t_end: f64, inputs: &Inputs) -> Result<(), StepError> {
+    pub fn do_step(&mut self, t_end: f64, inputs: &Inputs) -> Result<(), StepStop> {
         let h = self.cfg.max_step;
         let eps = GRID_EPS * h;
         let t_start = self.state.time;
@@ -636,11 +659,9 @@ impl Simulation {
             let t = self.state.time;
             taken += 1;
             if self.beyond_substep_cap(taken, t_end - t_start) {
-                return Err(StepError {
+                return Err(StepStop::SubstepBound {
                     time: t,
-                    cause: StrokeError::SubstepBound {
-                        max: self.max_substeps(t_end - t_start),
-                    },
+                    max: self.max_substeps(t_end - t_start),
                 });
             }
             // The next grid point strictly after t (a t within rounding of a grid point counts
@@ -652,10 +673,10 @@ impl Simulation {
             let t_next = if next > t_end + eps { t_end } else { next };
             if t_next <= t || t_next.is_nan() {
                 // Only reachable if time could no longer resolve a substep; never loop on it.
-                return Err(StepError {
+                return Err(StepStop::Stroke(StepError {
                     time: t,
                     cause: StrokeError::TimeResolution,
-                });
+                }));
             }
             let full = t_next == grid && (t - (k - 1.0) * h).abs() <= eps;
             let dt = if full { h } else { t_next - t };
@@ -669,7 +690,7 @@ impl Simulation {
                     let (t_ok, s_ok) = self.last_admissible(&self.state.plant, inputs, t, dt);
                     self.state.plant = s_ok;
                     self.state.time = t_ok;
-                    return Err(StepError { time: t_ok, cause });
+                    return Err(StepStop::Stroke(StepError { time: t_ok, cause }));
                 }
             }
         }
@@ -1065,7 +1086,9 @@ mod tests {
         };
         let inputs = Inputs::default();
         let mut sim = Simulation::new(cfg, 0.0, &inputs).unwrap();
-        let err = sim.do_step(1.0, &inputs).unwrap_err();
+        let Err(StepStop::Stroke(err)) = sim.do_step(1.0, &inputs) else {
+            panic!("a stroke stop")
+        };
         // 0.025 sin(pi t) = 0.02 at t = asin(0.8)/pi.
         let t_hit = (0.8f64).asin() / PI;
         assert!(

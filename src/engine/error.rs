@@ -264,6 +264,15 @@ pub enum StepError {
         h: f64,
         max_substeps: f64,
     },
+    /// The step [t, end] took more substeps than its bound `max` (an internal invariant of
+    /// the FMU, unreachable by the argument of `Simulation::max_substeps`): the run stopped
+    /// at `time`, where its results are valid.
+    SubstepBound {
+        t: f64,
+        end: f64,
+        time: f64,
+        max: f64,
+    },
 }
 
 impl fmt::Display for StepError {
@@ -285,6 +294,12 @@ impl fmt::Display for StepError {
             StepError::TooLong { h, max_substeps } => write!(
                 f,
                 "communicationStepSize = {h} s would take more than {max_substeps} substeps of solver.max_step"
+            ),
+            StepError::SubstepBound { t, end, time, max } => write!(
+                f,
+                "the step [{t}, {end}] s took more than its bound of {max} substeps: an internal \
+                 invariant of the FMU failed (please report it); the run stopped at t = {time} s, \
+                 where its results are valid"
             ),
         }
     }

@@ -11,8 +11,8 @@ use super::values::{
 };
 use crate::model::StrokeError;
 use crate::sim::{
-    self, EventResult, Inputs, MeInputs, MotionMode, Simulation, StartError, N_EVENT_INDICATORS,
-    N_STATES,
+    self, EventResult, Inputs, MeInputs, MotionMode, Simulation, StartError, StepStop,
+    N_EVENT_INDICATORS, N_STATES,
 };
 use crate::variables::{self as vars, vr, BaseType, Causality, N_VARS};
 
@@ -511,7 +511,7 @@ impl Model {
         self.clear_derivatives();
         match result {
             Ok(()) => Ok(None),
-            Err(e) => {
+            Err(StepStop::Stroke(e)) => {
                 self.failed = true;
                 Ok(Some(StrokeStop {
                     t,
@@ -520,6 +520,13 @@ impl Model {
                     cause: e.cause,
                 }))
             }
+            Err(StepStop::SubstepBound { time, max }) => Err(StepError::SubstepBound {
+                t,
+                end: t + h,
+                time,
+                max,
+            }
+            .into()),
         }
     }
 
@@ -903,5 +910,43 @@ mod tests {
             }
         }
         assert!(Saved::of(&m, 3).into_model(Interface::CoSimulation).is_ok());
+    }
+
+    /// A step beyond its substep bound (an internal invariant, reached here by lowering the
+    /// bound to 5 for a 10 ms step of ten substeps) is a step error of its own, the FMU's
+    /// failure (fmi2Error at the face, not the stroke's Discard), naming the bound; the run
+    /// stays at the end of its last substep, not ended, with the outputs valid there.
+    #[test]
+    fn a_step_beyond_its_substep_bound_is_an_error() {
+        let mut m = Model::new(Interface::CoSimulation);
+        m.setup_experiment(0.0, None).unwrap();
+        m.enter_initialization();
+        m.exit_initialization().unwrap();
+        crate::sim::SUBSTEP_BOUND_FOR_TESTS.with(|b| b.set(Some(5.0)));
+        let r = m.do_step(0.0, 0.01);
+        crate::sim::SUBSTEP_BOUND_FOR_TESTS.with(|b| b.set(None));
+        let e = r.expect_err("an error, not a stroke stop");
+        assert_eq!(
+            e,
+            CoreError::Step(StepError::SubstepBound {
+                t: 0.0,
+                end: 0.01,
+                time: 0.005,
+                max: 5.0
+            })
+        );
+        let text = e.to_string();
+        assert!(
+            text.contains("took more than its bound of 5 substeps")
+                && text.contains("internal invariant")
+                && text.contains("stopped at t = 0.005 s"),
+            "{text}"
+        );
+        assert!(!m.failed());
+        assert_eq!(m.time(), 0.005);
+        let sim = m.sim.as_ref().unwrap();
+        let o = sim.outputs(&m.inputs(0.005));
+        assert_eq!(m.values.real(vr::F_INT), o.f_int);
+        assert_eq!(m.values.real(vr::DELTA), o.delta);
     }
 }

@@ -23,10 +23,6 @@ pub enum StrokeError {
     NonFinite,
     /// The time can no longer resolve a substep (floating point).
     TimeResolution,
-    /// A step took more substeps than its bound ([`crate::sim::Simulation::max_substeps`]):
-    /// unreachable, since every substep ends at a grid point, a sample, a tick or the end of
-    /// the step, and time strictly increases; the cap makes the bound explicit.
-    SubstepBound { max: f64 },
 }
 
 impl std::fmt::Display for StrokeError {
@@ -37,12 +33,6 @@ impl std::fmt::Display for StrokeError {
             }
             StrokeError::Assembly(e) => e.fmt(f),
             StrokeError::NonFinite => write!(f, "the plant state became NaN or infinite"),
-            StrokeError::SubstepBound { max } => {
-                write!(
-                    f,
-                    "the step would take more than its bound of {max} substeps"
-                )
-            }
             StrokeError::TimeResolution => {
                 write!(f, "the time cannot advance by a substep in floating point")
             }

@@ -21,7 +21,7 @@ fn sim_step(reps: usize, cfg: &Config, inputs: &Inputs, h: f64, n: u64) -> Stats
         let mut sim = Simulation::new(cfg.clone(), 0.0, inputs).map_err(|e| e.to_string())?;
         chunked(n, 100, |k| {
             sim.do_step((k + 1) as f64 * h, inputs)
-                .map_err(|e| format!("left the stroke: {}", e.cause))?;
+                .map_err(|e| format!("the step stopped: {e:?}"))?;
             black_box(sim.outputs(inputs).f_int);
             Ok(())
         })
