@@ -6,7 +6,7 @@ use crate::control::{Clocks, ControlConfig, ControlLoop, ControlState, ControlSt
 use crate::math;
 use crate::model::actuator::ImposedSubstep;
 use crate::model::dual::Dual;
-use crate::model::qlv::QlvStepFactors;
+use crate::model::qlv::{QlvStepFactors, GAUSS_NODES};
 use crate::model::spring::AssemblyError;
 use crate::model::{Forces, InputPoly, Motion, Params, Plant, PlantState, StrokeError};
 use serde::{Deserialize, Serialize};
@@ -264,10 +264,17 @@ pub struct Simulation {
     /// The elastic forces of both films (eq 9) at the last delta they were evaluated at: the
     /// end of a substep is the start of the next one and the state the forces are needed at.
     last_fe: Cell<Option<(f64, [f64; 2])>>,
-    /// The profile's kinematics at the last time they were evaluated at (the end of a
-    /// substep, the sample and the outputs there), keyed by the bits of the time.
-    last_kinematics: Cell<Option<(u64, [f64; 4])>>,
+    /// The profile's sin(omega t) and cos(omega t) at the last time they were evaluated at
+    /// (the end of a substep, which is the start of the next, the sample and the outputs
+    /// there), keyed by the bits of the time ([`NO_TIME`]: none yet).
+    last_sine: Cell<(u64, f64, f64)>,
+    /// sin and cos of omega s_k max_step at the Gauss nodes s_k of a full substep: the
+    /// profile's positions there by angle addition from its sine and cosine at the start.
+    node_sincos: [[f64; 2]; 3],
 }
+
+/// The key of an empty time cache: the bits of a NaN, which no time of a run has.
+const NO_TIME: u64 = u64::MAX;
 
 /// Relative tolerance (of solver.max_step) under which two times are the same grid point.
 /// A master that sums its step sizes drifts off the grid by rounding: 1.2e-12 s after 12 s
@@ -304,6 +311,7 @@ impl Simulation {
             ControlLoop::new(Self::loop_config(&cfg), t_start).map_err(StartError::Observer)?;
         let full_factors = plant.qlv_factors(cfg.max_step);
         let full_decay = plant.driver_decay(cfg.max_step);
+        let node_sincos = Self::node_sincos(&cfg);
         let mut start = plant.relaxed_state(delta, delta_dot);
         if !cfg.params.driver.enabled && !cfg.control.enabled {
             // An ideal driver applies the clamped command from the first instant.
@@ -322,7 +330,8 @@ impl Simulation {
             full_decay,
             last_forces: Cell::new(None),
             last_fe: Cell::new(None),
-            last_kinematics: Cell::new(None),
+            last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
+            node_sincos,
         };
         sim.process_events(inputs);
         if !sim.cfg.params.driver.enabled && sim.cfg.control.enabled {
@@ -384,6 +393,7 @@ impl Simulation {
         ctl.check_state(clocks).map_err(RestoreError::Control)?;
         let full_factors = plant.qlv_factors(cfg.max_step);
         let full_decay = plant.driver_decay(cfg.max_step);
+        let node_sincos = Self::node_sincos(&cfg);
         let sim = Simulation {
             cfg,
             plant,
@@ -393,7 +403,8 @@ impl Simulation {
             full_decay,
             last_forces: Cell::new(None),
             last_fe: Cell::new(None),
-            last_kinematics: Cell::new(None),
+            last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
+            node_sincos,
         };
         // The start is where a run begins, wherever it lies; a stopped run does not step on.
         if kind == (RunKind::Stepped { ended: false }) && sim.state.time != t_start {
@@ -512,6 +523,15 @@ impl Simulation {
         ]
     }
 
+    /// sin and cos of omega s_k max_step at the Gauss nodes s_k ([`Self::node_sincos`]).
+    fn node_sincos(cfg: &Config) -> [[f64; 2]; 3] {
+        let omega = 2.0 * PI * cfg.frequency;
+        GAUSS_NODES.map(|sk| {
+            let (s, c) = math::sin_cos(omega * (sk * cfg.max_step));
+            [s, c]
+        })
+    }
+
     fn sine(cfg: &Config) -> Motion {
         Motion::Sine {
             amplitude: cfg.amplitude,
@@ -565,9 +585,24 @@ impl Simulation {
             MotionMode::Force => self.plant.step_force(s, &inputs.f_ext, u, t0, dt),
             _ => {
                 let motion = self.motion(inputs);
-                let [delta1, delta_dot1, _, _] = self.kinematics(&motion, t0 + dt);
+                let full = dt == self.cfg.max_step;
+                let (nodes, [delta1, delta_dot1, _, _]) = match motion {
+                    Motion::Sine { amplitude, omega } => {
+                        // The positions at the Gauss nodes of a full substep by angle
+                        // addition: sin(w (t0 + s_k h)) = sin(w t0) cos(w s_k h) +
+                        // cos(w t0) sin(w s_k h), the factors at the nodes fixed for the run.
+                        let nodes = full.then(|| {
+                            let (s0, c0) = self.sine_at(omega, t0);
+                            self.node_sincos
+                                .map(|[sk, ck]| amplitude * (s0 * ck + c0 * sk))
+                        });
+                        let (s1, c1) = self.sine_at(omega, t0 + dt);
+                        (nodes, Motion::sine_kinematics(amplitude, omega, s1, c1))
+                    }
+                    Motion::Inputs { .. } => (None, motion.kinematics(t0 + dt)),
+                };
                 let partial;
-                let (fac, decay) = if dt == self.cfg.max_step {
+                let (fac, decay) = if full {
                     (&self.full_factors, self.full_decay)
                 } else {
                     partial = self.plant.qlv_factors(dt);
@@ -578,6 +613,7 @@ impl Simulation {
                     fac,
                     decay,
                     fe_start: self.cached_elastic_forces(s.delta),
+                    nodes,
                 };
                 let (next, fe_end) = self.plant.step_imposed_with(s, &motion, u, t0, dt, &sub)?;
                 self.last_fe.set(Some((delta1, fe_end)));
@@ -586,21 +622,30 @@ impl Simulation {
         }
     }
 
-    /// The kinematics of `motion` at `t`; the profile's from the one-entry cache when `t` is
-    /// the time they were last evaluated at (the same function of the same bits).
+    /// The kinematics of `motion` at `t`; the profile's from its sine and cosine at `t`
+    /// ([`Self::sine_at`]).
     #[inline]
     fn kinematics(&self, motion: &Motion, t: f64) -> [f64; 4] {
-        if !matches!(motion, Motion::Sine { .. }) {
-            return motion.kinematics(t);
-        }
-        if let Some((at, k)) = self.last_kinematics.get() {
-            if at == t.to_bits() {
-                return k;
+        match *motion {
+            Motion::Sine { amplitude, omega } => {
+                let (s, c) = self.sine_at(omega, t);
+                Motion::sine_kinematics(amplitude, omega, s, c)
             }
+            Motion::Inputs { .. } => motion.kinematics(t),
         }
-        let k = motion.kinematics(t);
-        self.last_kinematics.set(Some((t.to_bits(), k)));
-        k
+    }
+
+    /// sin(omega t) and cos(omega t) of the profile, from the one-entry cache when `t` is the
+    /// time they were last evaluated at (the same function of the same bits).
+    #[inline]
+    fn sine_at(&self, omega: f64, t: f64) -> (f64, f64) {
+        let (at, s, c) = self.last_sine.get();
+        if at == t.to_bits() {
+            return (s, c);
+        }
+        let (s, c) = math::sin_cos(omega * t);
+        self.last_sine.set((t.to_bits(), s, c));
+        (s, c)
     }
 
     /// The elastic forces at `delta` if the cache holds them (for the same bits of delta).
@@ -1005,9 +1050,14 @@ mod tests {
         let s = sim.state.plant;
         let (at, fe) = sim.last_fe.get().expect("F_e cached");
         assert_eq!((at, fe), (s.delta, sim.plant.elastic_forces(s.delta)));
-        let (t, k) = sim.last_kinematics.get().expect("kinematics cached");
+        let (t, sin, cos) = sim.last_sine.get();
         assert_eq!(t, sim.time().to_bits());
-        assert_eq!(k, Simulation::sine(&sim.cfg).kinematics(sim.time()));
+        let omega = 2.0 * PI * sim.cfg.frequency;
+        assert_eq!((sin, cos), math::sin_cos(omega * sim.time()));
+        assert_eq!(
+            sim.kinematics(&Simulation::sine(&sim.cfg), sim.time()),
+            Simulation::sine(&sim.cfg).kinematics(sim.time())
+        );
         let (at, f) = sim.last_forces.get().expect("forces cached");
         let direct = sim.plant.forces(s.delta, s.h, s.v).unwrap();
         assert_eq!(at, s);
@@ -1016,6 +1066,30 @@ mod tests {
         assert_eq!(sim.cached_elastic_forces(s.delta), Some(fe));
         assert_eq!(sim.cached_elastic_forces(s.delta + 1e-9), None);
         assert_eq!(sim.full_decay, sim.plant.driver_decay(sim.cfg.max_step));
+    }
+
+    /// The profile's positions at the Gauss nodes of a full substep, by angle addition from
+    /// sin and cos at its start, agree with A sin(omega (t0 + s_k h)) evaluated directly to
+    /// rounding: within 1e-15 A plus the rounding of the node time itself (omega ulp(t)).
+    #[test]
+    fn gauss_node_positions_by_angle_addition() {
+        let cfg = Config::default();
+        let sim = Simulation::new(cfg.clone(), 0.0, &Inputs::default()).unwrap();
+        let (a, omega, h) = (cfg.amplitude, 2.0 * PI * cfg.frequency, cfg.max_step);
+        let mut worst: f64 = 0.0;
+        for k in 0..120_000u32 {
+            let t0 = f64::from(k) * h;
+            let (s0, c0) = sim.sine_at(omega, t0);
+            for (j, [sk, ck]) in sim.node_sincos.iter().enumerate() {
+                let t = t0 + GAUSS_NODES[j] * h;
+                let direct = a * (omega * t).sin();
+                let err = (a * (s0 * ck + c0 * sk) - direct).abs();
+                let tol = a * (1e-15 + 2.0 * omega * f64::EPSILON * t);
+                assert!(err <= tol, "t0 = {t0}, node {j}: {err:e} > {tol:e}");
+                worst = worst.max(err / a);
+            }
+        }
+        assert!(worst > 0.0 && worst < 1e-13, "{worst:e}");
     }
 
     /// Without noise the sensors read what the outputs say at the sample time: delta and

@@ -130,13 +130,7 @@ impl Motion {
         match *self {
             Motion::Sine { amplitude, omega } => {
                 let (s, c) = math::sin_cos(omega * t);
-                let w2 = omega * omega;
-                [
-                    amplitude * s,
-                    amplitude * omega * c,
-                    -amplitude * w2 * s,
-                    -amplitude * w2 * omega * c,
-                ]
+                Self::sine_kinematics(amplitude, omega, s, c)
             }
             Motion::Inputs { delta, delta_dot } => [
                 delta.at(t),
@@ -146,6 +140,19 @@ impl Motion {
             ],
         }
     }
+    /// The kinematics of the sine `amplitude sin(omega t)` from `s = sin(omega t)` and
+    /// `c = cos(omega t)`.
+    #[inline]
+    pub fn sine_kinematics(amplitude: f64, omega: f64, s: f64, c: f64) -> [f64; 4] {
+        let w2 = omega * omega;
+        [
+            amplitude * s,
+            amplitude * omega * c,
+            -amplitude * w2 * s,
+            -amplitude * w2 * omega * c,
+        ]
+    }
+
     #[inline]
     fn position(&self, t: f64) -> f64 {
         match *self {
@@ -168,6 +175,9 @@ pub struct ImposedSubstep<'a> {
     /// The elastic forces at its start ([`Plant::elastic_forces`] of the state's delta),
     /// when known.
     pub fe_start: Option<[f64; FILMS]>,
+    /// The positions at the Gauss nodes t0 + s_k dt, when known (the profile's, by angle
+    /// addition from its sine and cosine at t0); else `motion` gives them.
+    pub nodes: Option<[f64; 3]>,
 }
 
 /// The plant: parameters plus the derived constants of its parts.
@@ -363,6 +373,7 @@ impl Plant {
             fac,
             decay: self.driver_decay(dt),
             fe_start: None,
+            nodes: None,
         };
         Ok(self.step_imposed_with(s, motion, u, t0, dt, &sub)?.0)
     }
@@ -370,7 +381,8 @@ impl Plant {
     /// [`Self::step_imposed`] with what the caller already knows about the substep (see
     /// [`ImposedSubstep`]); also returns the elastic forces F_e (eq 9) of both films at its
     /// end, which are those at the start of the next substep. The same numbers as
-    /// `step_imposed`: every value is the same function of the same arguments.
+    /// `step_imposed` when `sub.nodes` is None: every value is the same function of the same
+    /// arguments.
     pub fn step_imposed_with(
         &self,
         s: &PlantState,
@@ -385,7 +397,9 @@ impl Plant {
         self.check_stroke(delta1)?;
         // The positions at the nodes first (the calls of sin keep few values live), then their
         // checks in order (the first that fails is reported, as when checked one by one).
-        let positions = GAUSS_NODES.map(|sk| motion.position(t0 + sk * dt));
+        let positions = sub
+            .nodes
+            .unwrap_or_else(|| GAUSS_NODES.map(|sk| motion.position(t0 + sk * dt)));
         let mut nodes = [[0.0; 3]; 2];
         for (k, &dk) in positions.iter().enumerate() {
             self.check_stroke(dk)?;
@@ -632,6 +646,7 @@ mod tests {
                 fac: &fac,
                 decay: plant.driver_decay(dt),
                 fe_start,
+                nodes: None,
             };
             let (got, fe_end) = plant
                 .step_imposed_with(&s, &motion, [2000.0, 0.0], t0, dt, &sub)
