@@ -659,9 +659,23 @@ impl Simulation {
 
     /// Number of substeps a step to `t_end` takes at most (for bounding work per call).
     pub fn substeps_to(&self, t_end: f64) -> f64 {
+        self.substep_quotient(t_end).ceil()
+    }
+
+    /// Whether [`Self::substeps_to`] `t_end` exceeds `max`, an integer: ceil(x) > max exactly
+    /// when x > max, so the quotient is compared without its `ceil` (NaN: false for both).
+    #[inline]
+    pub fn beyond_substeps(&self, t_end: f64, max: f64) -> bool {
+        debug_assert_eq!(max, max.floor());
+        self.substep_quotient(t_end) > max
+    }
+
+    /// (t_end - time) / the shortest of the substep, sample and tick periods.
+    #[inline]
+    fn substep_quotient(&self, t_end: f64) -> f64 {
         let c = &self.cfg.control;
         let h = self.cfg.max_step.min(c.ts).min(c.sensor.ts);
-        ((t_end - self.state.time) / h).ceil()
+        (t_end - self.state.time) / h
     }
 
     /// The most substeps a step over `span` seconds can take: each substep ends at a grid
@@ -793,6 +807,7 @@ impl Simulation {
     }
 
     /// The plant outputs at the current time (the control fields are left at their defaults).
+    #[inline]
     fn plant_outputs(&self, inputs: &Inputs) -> Outputs {
         let s = &self.state.plant;
         let t = self.state.time;
@@ -826,6 +841,7 @@ impl Simulation {
     }
 
     /// All outputs at the current time.
+    #[inline]
     pub fn outputs(&self, inputs: &Inputs) -> Outputs {
         let mut o = self.plant_outputs(inputs);
         self.fill_sampled(&mut o, inputs);
@@ -834,6 +850,7 @@ impl Simulation {
 
     /// Completes the plant outputs `o` with the sampled ones (samples, commands, estimates),
     /// the reference, and the disturbance of eq 14.
+    #[inline]
     fn fill_sampled(&self, o: &mut Outputs, inputs: &Inputs) {
         let c = &self.state.control;
         let obs = &self.cfg.control.observer;

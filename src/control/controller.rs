@@ -94,6 +94,16 @@ pub struct ControlLoop {
     last_triangle: Cell<Option<(u64, f64)>>,
 }
 
+/// `k as f64`, bit for bit, through the signed conversion (one instruction on x86-64, where
+/// the unsigned one is a branchy sequence) below 2^63, which no sample or tick index reaches.
+#[inline(always)]
+fn index_f64(k: u64) -> f64 {
+    match i64::try_from(k) {
+        Ok(i) => i as f64,
+        Err(_) => k as f64,
+    }
+}
+
 /// Relative tolerance for "an event is due now".
 const DUE_EPS: f64 = 1e-9;
 
@@ -143,12 +153,12 @@ impl ControlLoop {
 
     /// The instant of sample `k`: t_start + k sensor.Ts.
     pub fn sample_time(&self, k: u64) -> f64 {
-        self.t_start + k as f64 * self.cfg.sensor.ts
+        self.t_start + index_f64(k) * self.cfg.sensor.ts
     }
 
     /// The instant of tick `k`: t_start + k controller.Ts.
     pub fn tick_time(&self, k: u64) -> f64 {
-        self.t_start + k as f64 * self.cfg.ts
+        self.t_start + index_f64(k) * self.cfg.ts
     }
 
     /// Checks a restored state against this loop's configuration and start time, with the
@@ -526,6 +536,32 @@ impl ControlState {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The index conversion is `k as f64` bit for bit, at small, random, and the largest
+    /// indices (both sides of 2^63).
+    #[test]
+    fn index_conversion_is_as_f64() {
+        let mut ks = vec![
+            0,
+            1,
+            2,
+            1 << 53,
+            (1 << 53) + 1,
+            (1 << 63) - 1,
+            1 << 63,
+            u64::MAX,
+        ];
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..10_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            ks.extend([x, x >> 11, x >> 40]);
+        }
+        for k in ks {
+            assert_eq!(index_f64(k).to_bits(), (k as f64).to_bits(), "{k}");
+        }
+    }
 
     /// Eq 18 inverts eq 13: the commanded electric force is produced exactly when unsaturated.
     #[test]

@@ -489,7 +489,7 @@ impl Model {
         let sim = self.sim.as_ref().ok_or(CoreError::NoRun)?;
         let now = sim.time();
         check_step(t, h, now, self.stop_time)?;
-        if sim.substeps_to(t + h) > MAX_SUBSTEPS_PER_CALL {
+        if sim.beyond_substeps(t + h, MAX_SUBSTEPS_PER_CALL) {
             return Err(StepError::TooLong {
                 h,
                 max_substeps: MAX_SUBSTEPS_PER_CALL,

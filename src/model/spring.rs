@@ -81,9 +81,16 @@ impl SliderCrank {
         // theta_c = beta + gamma, beta = atan2(e, x) (the direction of P), gamma = acos(cos_arg).
         let (cos_b, sin_b) = (x / rho, T::cst(self.e) / rho);
         let sin_g = (-(cos_arg * cos_arg) + 1.0).sqrt();
-        let theta_c = T::cst(self.e).atan2(x) + cos_arg.acos();
         let cos_c = cos_b * cos_arg - sin_b * sin_g;
         let sin_c = sin_b * cos_arg + cos_b * sin_g;
+        // theta_c in (0, pi), where the mechanism works (91.75 deg at x = d), from its cosine
+        // and sine: pi/2 - atan(cot theta_c), one atan instead of atan2 and acos; the
+        // sum of the two angles elsewhere.
+        let theta_c = if sin_c.value() > 0.0 {
+            -(cos_c / sin_c).atan() + PI / 2.0
+        } else {
+            T::cst(self.e).atan2(x) + cos_arg.acos()
+        };
         // theta_p = pi - asin(s): sin theta_p = s, cos theta_p = -sqrt(1 - s^2).
         let sin_p = (sin_c * self.r_c - self.e) / self.r_r;
         let theta_p = -sin_p.asin() + PI;
@@ -288,6 +295,21 @@ mod tests {
             worst_f < 1e-13 && worst_k < 1e-11,
             "{worst_f:e}, {worst_k:e}"
         );
+    }
+
+    /// theta_c from its cosine and sine (pi/2 - atan(cot theta_c)) is the sum of eq 10's two
+    /// angles, atan2(e, x) + acos(cos_arg), to rounding over the whole stroke 0 < x < 2 d.
+    #[test]
+    fn theta_c_by_its_cotangent_is_eq_10() {
+        let s = crank();
+        for i in 1..4000 {
+            let x = 1e-5 * i as f64;
+            let rho2 = x * x + s.e * s.e;
+            let c = (rho2 + (s.r_c * s.r_c - s.r_r * s.r_r)) / (rho2.sqrt() * (2.0 * s.r_c));
+            let sum = s.e.atan2(x) + c.acos();
+            let got = s.angles(x).unwrap().theta_c;
+            assert!((got - sum).abs() < 4e-15, "x = {x}: {got} vs {sum}");
+        }
     }
 
     /// Beyond the geometric range the position analysis reports an error, never NaN.
