@@ -344,10 +344,35 @@ impl Model {
         None
     }
 
-    /// The clamping notices after a step or an event.
+    /// The clamping notices after a step or an event (the common case, both already told
+    /// or neither film clamped, inline).
+    #[inline]
     pub fn take_clamp_notices(&mut self) -> Option<[Option<Notice>; 2]> {
+        if !self.clamp_news() {
+            return None;
+        }
         let first = self.clamp_notice()?;
         Some([Some(first), self.clamp_notice()])
+    }
+
+    /// Whether [`Self::clamp_notice`] has a notice to give: a film not yet told whose
+    /// command is clamped (the same test, without building the notice).
+    #[inline]
+    fn clamp_news(&self) -> bool {
+        let Some(sim) = self.sim.as_ref() else {
+            return false;
+        };
+        const V_IN: [usize; 2] = [vars::index_const(vr::V1_IN), vars::index_const(vr::V2_IN)];
+        let v_max = sim.cfg.params.v_max;
+        (0..2).any(|film| {
+            self.told & (1u16 << (8 + film)) == 0
+                && if sim.cfg.control.enabled {
+                    sim.control().state.saturated[film]
+                } else {
+                    let u = self.values.reals.get(V_IN[film]).copied();
+                    u.is_some_and(|u| !(0.0..=v_max).contains(&u))
+                }
+        })
     }
 
     /// Before values are read: in initialization the run is rebuilt from changed values; in

@@ -60,12 +60,17 @@ pub struct PlantState {
 }
 
 impl PlantState {
-    /// Every component is a finite number.
+    /// Every component is a finite number: 0 x is (+ or -) 0 for a finite x and NaN for an
+    /// infinite or NaN one, and a sum of zeros is 0 (one test instead of eight).
+    #[inline]
     pub fn is_finite(&self) -> bool {
         let [[a, b], [c, e]] = self.h;
-        [self.delta, self.delta_dot, a, b, c, e, self.v[0], self.v[1]]
-            .iter()
-            .all(|x| x.is_finite())
+        let z = |x: f64| x * 0.0;
+        (z(self.delta) + z(self.delta_dot))
+            + (z(a) + z(b))
+            + (z(c) + z(e))
+            + (z(self.v[0]) + z(self.v[1]))
+            == 0.0
     }
 }
 
@@ -541,6 +546,32 @@ impl Plant {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The state is finite exactly when each of its eight components is: one infinite or
+    /// NaN component, of either sign, anywhere, makes it not finite; the largest finite
+    /// values do not.
+    #[test]
+    fn a_state_is_finite_when_each_component_is() {
+        let s = PlantState {
+            delta: 1e308,
+            delta_dot: -1e308,
+            h: [[f64::MAX, f64::MIN], [5e-324, -0.0]],
+            v: [6700.0, 0.0],
+        };
+        assert!(s.is_finite());
+        for k in 0..8 {
+            for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                let mut t = s;
+                match k {
+                    0 => t.delta = bad,
+                    1 => t.delta_dot = bad,
+                    2..=5 => t.h[(k - 2) / 2][(k - 2) % 2] = bad,
+                    _ => t.v[k - 6] = bad,
+                }
+                assert!(!t.is_finite(), "component {k} = {bad}");
+            }
+        }
+    }
     use crate::model::dual::Dual;
 
     /// docs/model.md: OFF-state stiffness dF_act/d delta at delta = 0 is 58.70 N/m for an
