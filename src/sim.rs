@@ -807,7 +807,7 @@ impl Simulation {
     }
 
     /// The plant outputs at the current time (the control fields are left at their defaults).
-    #[inline]
+    #[inline(always)]
     fn plant_outputs(&self, inputs: &Inputs) -> Outputs {
         let s = &self.state.plant;
         let t = self.state.time;
@@ -841,7 +841,7 @@ impl Simulation {
     }
 
     /// All outputs at the current time.
-    #[inline]
+    #[inline(always)]
     pub fn outputs(&self, inputs: &Inputs) -> Outputs {
         let mut o = self.plant_outputs(inputs);
         self.fill_sampled(&mut o, inputs);
@@ -850,7 +850,7 @@ impl Simulation {
 
     /// Completes the plant outputs `o` with the sampled ones (samples, commands, estimates),
     /// the reference, and the disturbance of eq 14.
-    #[inline]
+    #[inline(always)]
     fn fill_sampled(&self, o: &mut Outputs, inputs: &Inputs) {
         let c = &self.state.control;
         let obs = &self.cfg.control.observer;

@@ -248,6 +248,7 @@ pub fn write_outputs_with(
 /// The outputs after a Co-Simulation step, from the inputs the step integrated. The
 /// calculated parameters are not rewritten: they are fixed for a run, and were written when
 /// it was built ([`write_outputs`]).
+#[inline(always)]
 pub fn write_step_outputs(values: &mut Values, sim: &Simulation, inputs: &Inputs) {
     write_output_values(values, &sim.outputs(inputs));
 }
@@ -268,12 +269,21 @@ pub fn write_stopped_step_outputs(values: &mut Values, sim: &Simulation, inputs:
     }
 }
 
+#[inline(always)]
 fn write_output_values(values: &mut Values, o: &Outputs) {
     write_real_outputs(&mut values.reals, o);
-    for (v, get) in BOOL_OUTPUTS {
-        values.set_bool(*v, get(o));
+    for (&i, (_, get)) in BOOL_OUTPUT_INDEX.iter().zip(BOOL_OUTPUTS) {
+        if let Some(b) = values.bools.get_mut(i) {
+            *b = get(o);
+        }
     }
 }
+
+/// The table index of each Boolean output, in the order of [`BOOL_OUTPUTS`].
+const BOOL_OUTPUT_INDEX: [usize; 2] = [
+    vars::index_const(BOOL_OUTPUTS[0].0),
+    vars::index_const(BOOL_OUTPUTS[1].0),
+];
 
 /// Reads one Real output from [`Outputs`].
 pub type RealOutput = fn(&Outputs) -> f64;
@@ -293,7 +303,7 @@ macro_rules! real_outputs {
 
         /// Writes the Real outputs of `o`: [`REAL_OUTPUTS`] without its calls through
         /// function pointers and its index look-ups (the indices are constants).
-        #[inline]
+        #[inline(always)]
         fn write_real_outputs(reals: &mut [f64], o: &Outputs) {
             let got = [$({
                 let $o = o;
