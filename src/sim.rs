@@ -494,6 +494,7 @@ impl Simulation {
 
     /// What the sensors read at the current time: [delta, F_int], the fields of
     /// [`Self::plant_outputs`] without building the rest of them.
+    #[inline(always)]
     fn measured_truth(&self, inputs: &Inputs) -> [f64; 2] {
         let s = &self.state.plant;
         let t = self.state.time;
@@ -558,6 +559,7 @@ impl Simulation {
     }
 
     /// Advances one substep from `s` at `t0` by `dt`; a state that is not finite is an error.
+    #[inline(always)]
     fn advance(
         &self,
         s: &PlantState,
@@ -573,6 +575,7 @@ impl Simulation {
         }
     }
 
+    #[inline(always)]
     fn advance_unchecked(
         &self,
         s: &PlantState,

@@ -388,6 +388,7 @@ impl Plant {
     /// end, which are those at the start of the next substep. The same numbers as
     /// `step_imposed` when `sub.nodes` is None: every value is the same function of the same
     /// arguments.
+    #[inline(always)]
     pub fn step_imposed_with(
         &self,
         s: &PlantState,
