@@ -482,6 +482,7 @@ impl Simulation {
     }
 
     /// Takes the samples and runs the controller ticks due at the current time.
+    #[inline(always)]
     fn process_events(&mut self, inputs: &Inputs) {
         let t = self.state.time;
         if self.ctl.next_event() > t + 1e-9 * self.cfg.max_step {
@@ -710,6 +711,7 @@ impl Simulation {
     /// the master cut its steps. If the stroke would be left, the run stops at the last
     /// admissible time (to within 1e-12 s, by bisection) and reports it; every result up to
     /// there stays valid.
+    #[inline(always)]
     pub fn do_step(&mut self, t_end: f64, inputs: &Inputs) -> Result<(), StepStop> {
         let h = self.cfg.max_step;
         let eps = GRID_EPS * h;
@@ -790,6 +792,7 @@ impl Simulation {
 
     /// The forces of eq 12 at `s`, from the one-entry cache when `s` is the state they were
     /// last evaluated at (bit-identical: the same function of the same numbers).
+    #[inline(always)]
     fn forces_at(&self, s: &PlantState) -> Result<Forces<f64>, AssemblyError> {
         if let Some((at, f)) = self.last_forces.get() {
             if at == *s {

@@ -212,6 +212,7 @@ impl ControlLoop {
 
     /// Processes the sample and the tick due at time t. `truth` gives the true
     /// [delta, F_int] at t; `v_in` are the open-loop commands, `f_ref_in` the reference input.
+    #[inline(always)]
     pub fn on_events(&mut self, t: f64, truth: [f64; 2], v_in: [f64; 2], f_ref_in: f64) {
         let scale = self.cfg.sensor.ts.min(self.cfg.ts);
         if Self::due(self.sample_time(self.state.next_sample), t, scale) {
@@ -225,6 +226,7 @@ impl ControlLoop {
         }
     }
 
+    #[inline(always)]
     fn tick(&mut self, t: f64, v_in: [f64; 2], f_ref_in: f64) {
         let f_ref = self.reference(t, f_ref_in);
         let st = &mut self.state;

@@ -57,6 +57,7 @@ impl Rng {
     }
 
     /// Two independent standard normal draws (Box-Muller).
+    #[inline(always)]
     pub fn normal_pair(&mut self) -> [f64; 2] {
         let r = (-2.0 * math::ln(self.uniform())).sqrt();
         let (s, c) = math::sin_cos(2.0 * std::f64::consts::PI * self.uniform());
@@ -87,6 +88,7 @@ impl Default for SensorParams {
 }
 
 /// One sample of [delta, F_int], with noise when enabled.
+#[inline(always)]
 pub fn sample(p: &SensorParams, rng: &mut Rng, truth: [f64; 2]) -> [f64; 2] {
     if !p.noise {
         return truth;

@@ -194,6 +194,7 @@ pub fn value_problem(var: &vars::Var, value: Value) -> Option<ValueProblem> {
 }
 
 /// The inputs over a step starting at `t`, from the held values and input derivatives.
+#[inline(always)]
 pub fn inputs_of(values: &Values, derivs: &[[f64; 2]; N_VARS], t: f64) -> Inputs {
     // The inputs' table indices are constants.
     let poly = |i: usize| InputPoly {
