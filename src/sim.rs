@@ -764,6 +764,8 @@ impl Simulation {
     /// Bisection for the latest time in [t0, t0 + dt) that the substep can reach: at most
     /// [`MAX_BISECTIONS`] trial substeps (the 1e-12 s tolerance needs no more for dt <= 1 s;
     /// were the cap reached, the latest admissible time found so far is returned).
+    #[cold]
+    #[inline(never)]
     fn last_admissible(
         &self,
         s: &PlantState,

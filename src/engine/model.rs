@@ -510,6 +510,7 @@ impl Model {
 
     /// One communication step [t, t + h] (Co-Simulation). `Ok(Some(stop))` when the run
     /// stopped at the stroke inside it; the run has then ended.
+    #[inline(always)]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Option<StrokeStop>, CoreError> {
         let sim = self.sim.as_ref().ok_or(CoreError::NoRun)?;
         let now = sim.time();

@@ -253,6 +253,7 @@ pub fn check_experiment(start: f64, stop: Option<f64>) -> Result<(), CoreError> 
 
 /// Checks a communication step [t, t + h] of a run at time `now` with stop time `stop`:
 /// finite, positive, from the current time, and not past the stop time.
+#[inline(always)]
 pub fn check_step(t: f64, h: f64, now: f64, stop: Option<f64>) -> Result<(), StepError> {
     if !t.is_finite() || !h.is_finite() {
         return Err(StepError::NotFinite { t, h });

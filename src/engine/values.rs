@@ -257,6 +257,8 @@ pub fn write_step_outputs(values: &mut Values, sim: &Simulation, inputs: &Inputs
 /// After a step that stopped early (at the stroke): the outputs at the time it stopped, each
 /// where it is finite; one that is not (an overflow of the inputs or parameters there) keeps
 /// its last value, which is finite, as every output of a run is.
+#[cold]
+#[inline(never)]
 pub fn write_stopped_step_outputs(values: &mut Values, sim: &Simulation, inputs: &Inputs) {
     let o = sim.outputs(inputs);
     for (&i, (_, get)) in REAL_OUTPUT_INDEX.iter().zip(REAL_OUTPUTS) {
