@@ -628,7 +628,7 @@ impl Simulation {
 
     /// The kinematics of `motion` at `t`; the profile's from its sine and cosine at `t`
     /// ([`Self::sine_at`]).
-    #[inline]
+    #[inline(always)]
     fn kinematics(&self, motion: &Motion, t: f64) -> [f64; 4] {
         match *motion {
             Motion::Sine { amplitude, omega } => {
@@ -797,7 +797,7 @@ impl Simulation {
     #[inline(always)]
     fn forces_at(&self, s: &PlantState) -> Result<Forces<f64>, AssemblyError> {
         if let Some((at, f)) = self.last_forces.get() {
-            if at == *s {
+            if at.same_as(s) {
                 return Ok(f);
             }
         }

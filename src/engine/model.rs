@@ -522,7 +522,7 @@ impl Model {
             }
             .into());
         }
-        let inputs = self.inputs(now);
+        let inputs = inputs_of(&self.values, &self.derivs, now);
         let sim = self.sim.as_mut().ok_or(CoreError::NoRun)?;
         let result = sim.do_step(t + h, &inputs);
         // The outputs at the end of the step, from the inputs the step integrated. A step
