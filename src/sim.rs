@@ -6,7 +6,7 @@ use crate::control::{Clocks, ControlConfig, ControlLoop, ControlState, ControlSt
 use crate::math;
 use crate::model::actuator::ImposedSubstep;
 use crate::model::dual::Dual;
-use crate::model::qlv::QlvStepFactors;
+use crate::model::qlv::{QlvStepFactors, GAUSS_NODES};
 use crate::model::spring::AssemblyError;
 use crate::model::{Forces, InputPoly, Motion, Params, Plant, PlantState, StrokeError};
 use serde::{Deserialize, Serialize};
@@ -114,6 +114,25 @@ pub struct Outputs {
 pub struct StepError {
     pub time: f64,
     pub cause: StrokeError,
+}
+
+/// Why [`Simulation::do_step`] stopped before the end of the step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepStop {
+    /// The stroke or the mechanism's range was left (a Discard): the run ends.
+    Stroke(StepError),
+    /// The step took more substeps than its bound [`Simulation::max_substeps`] (`max`): an
+    /// internal invariant failed (unreachable, see there), the FMU's fault, not the
+    /// model's. The run stopped at `time`, the end of its last substep, where every result
+    /// is valid.
+    SubstepBound { time: f64, max: f64 },
+}
+
+#[cfg(test)]
+thread_local! {
+    /// A substep bound that replaces [`Simulation::max_substeps`] in this thread's tests, to
+    /// reach the unreachable [`StepStop::SubstepBound`].
+    pub(crate) static SUBSTEP_BOUND_FOR_TESTS: Cell<Option<f64>> = const { Cell::new(None) };
 }
 
 /// Why a run cannot start ([`Simulation::new`]).
@@ -245,10 +264,17 @@ pub struct Simulation {
     /// The elastic forces of both films (eq 9) at the last delta they were evaluated at: the
     /// end of a substep is the start of the next one and the state the forces are needed at.
     last_fe: Cell<Option<(f64, [f64; 2])>>,
-    /// The profile's kinematics at the last time they were evaluated at (the end of a
-    /// substep, the sample and the outputs there), keyed by the bits of the time.
-    last_kinematics: Cell<Option<(u64, [f64; 4])>>,
+    /// The profile's sin(omega t) and cos(omega t) at the last time they were evaluated at
+    /// (the end of a substep, which is the start of the next, the sample and the outputs
+    /// there), keyed by the bits of the time ([`NO_TIME`]: none yet).
+    last_sine: Cell<(u64, f64, f64)>,
+    /// sin and cos of omega s_k max_step at the Gauss nodes s_k of a full substep: the
+    /// profile's positions there by angle addition from its sine and cosine at the start.
+    node_sincos: [[f64; 2]; 3],
 }
+
+/// The key of an empty time cache: the bits of a NaN, which no time of a run has.
+const NO_TIME: u64 = u64::MAX;
 
 /// Relative tolerance (of solver.max_step) under which two times are the same grid point.
 /// A master that sums its step sizes drifts off the grid by rounding: 1.2e-12 s after 12 s
@@ -285,6 +311,7 @@ impl Simulation {
             ControlLoop::new(Self::loop_config(&cfg), t_start).map_err(StartError::Observer)?;
         let full_factors = plant.qlv_factors(cfg.max_step);
         let full_decay = plant.driver_decay(cfg.max_step);
+        let node_sincos = Self::node_sincos(&cfg);
         let mut start = plant.relaxed_state(delta, delta_dot);
         if !cfg.params.driver.enabled && !cfg.control.enabled {
             // An ideal driver applies the clamped command from the first instant.
@@ -303,7 +330,8 @@ impl Simulation {
             full_decay,
             last_forces: Cell::new(None),
             last_fe: Cell::new(None),
-            last_kinematics: Cell::new(None),
+            last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
+            node_sincos,
         };
         sim.process_events(inputs);
         if !sim.cfg.params.driver.enabled && sim.cfg.control.enabled {
@@ -365,6 +393,7 @@ impl Simulation {
         ctl.check_state(clocks).map_err(RestoreError::Control)?;
         let full_factors = plant.qlv_factors(cfg.max_step);
         let full_decay = plant.driver_decay(cfg.max_step);
+        let node_sincos = Self::node_sincos(&cfg);
         let sim = Simulation {
             cfg,
             plant,
@@ -374,7 +403,8 @@ impl Simulation {
             full_decay,
             last_forces: Cell::new(None),
             last_fe: Cell::new(None),
-            last_kinematics: Cell::new(None),
+            last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
+            node_sincos,
         };
         // The start is where a run begins, wherever it lies; a stopped run does not step on.
         if kind == (RunKind::Stepped { ended: false }) && sim.state.time != t_start {
@@ -452,6 +482,7 @@ impl Simulation {
     }
 
     /// Takes the samples and runs the controller ticks due at the current time.
+    #[inline(always)]
     fn process_events(&mut self, inputs: &Inputs) {
         let t = self.state.time;
         if self.ctl.next_event() > t + 1e-9 * self.cfg.max_step {
@@ -464,6 +495,7 @@ impl Simulation {
 
     /// What the sensors read at the current time: [delta, F_int], the fields of
     /// [`Self::plant_outputs`] without building the rest of them.
+    #[inline(always)]
     fn measured_truth(&self, inputs: &Inputs) -> [f64; 2] {
         let s = &self.state.plant;
         let t = self.state.time;
@@ -493,6 +525,15 @@ impl Simulation {
         ]
     }
 
+    /// sin and cos of omega s_k max_step at the Gauss nodes s_k ([`Self::node_sincos`]).
+    fn node_sincos(cfg: &Config) -> [[f64; 2]; 3] {
+        let omega = 2.0 * PI * cfg.frequency;
+        GAUSS_NODES.map(|sk| {
+            let (s, c) = math::sin_cos(omega * (sk * cfg.max_step));
+            [s, c]
+        })
+    }
+
     fn sine(cfg: &Config) -> Motion {
         Motion::Sine {
             amplitude: cfg.amplitude,
@@ -519,6 +560,7 @@ impl Simulation {
     }
 
     /// Advances one substep from `s` at `t0` by `dt`; a state that is not finite is an error.
+    #[inline(always)]
     fn advance(
         &self,
         s: &PlantState,
@@ -534,6 +576,7 @@ impl Simulation {
         }
     }
 
+    #[inline(always)]
     fn advance_unchecked(
         &self,
         s: &PlantState,
@@ -546,9 +589,24 @@ impl Simulation {
             MotionMode::Force => self.plant.step_force(s, &inputs.f_ext, u, t0, dt),
             _ => {
                 let motion = self.motion(inputs);
-                let [delta1, delta_dot1, _, _] = self.kinematics(&motion, t0 + dt);
+                let full = dt == self.cfg.max_step;
+                let (nodes, [delta1, delta_dot1, _, _]) = match motion {
+                    Motion::Sine { amplitude, omega } => {
+                        // The positions at the Gauss nodes of a full substep by angle
+                        // addition: sin(w (t0 + s_k h)) = sin(w t0) cos(w s_k h) +
+                        // cos(w t0) sin(w s_k h), the factors at the nodes fixed for the run.
+                        let nodes = full.then(|| {
+                            let (s0, c0) = self.sine_at(omega, t0);
+                            self.node_sincos
+                                .map(|[sk, ck]| amplitude * (s0 * ck + c0 * sk))
+                        });
+                        let (s1, c1) = self.sine_at(omega, t0 + dt);
+                        (nodes, Motion::sine_kinematics(amplitude, omega, s1, c1))
+                    }
+                    Motion::Inputs { .. } => (None, motion.kinematics(t0 + dt)),
+                };
                 let partial;
-                let (fac, decay) = if dt == self.cfg.max_step {
+                let (fac, decay) = if full {
                     (&self.full_factors, self.full_decay)
                 } else {
                     partial = self.plant.qlv_factors(dt);
@@ -559,6 +617,7 @@ impl Simulation {
                     fac,
                     decay,
                     fe_start: self.cached_elastic_forces(s.delta),
+                    nodes,
                 };
                 let (next, fe_end) = self.plant.step_imposed_with(s, &motion, u, t0, dt, &sub)?;
                 self.last_fe.set(Some((delta1, fe_end)));
@@ -567,21 +626,30 @@ impl Simulation {
         }
     }
 
-    /// The kinematics of `motion` at `t`; the profile's from the one-entry cache when `t` is
-    /// the time they were last evaluated at (the same function of the same bits).
-    #[inline]
+    /// The kinematics of `motion` at `t`; the profile's from its sine and cosine at `t`
+    /// ([`Self::sine_at`]).
+    #[inline(always)]
     fn kinematics(&self, motion: &Motion, t: f64) -> [f64; 4] {
-        if !matches!(motion, Motion::Sine { .. }) {
-            return motion.kinematics(t);
-        }
-        if let Some((at, k)) = self.last_kinematics.get() {
-            if at == t.to_bits() {
-                return k;
+        match *motion {
+            Motion::Sine { amplitude, omega } => {
+                let (s, c) = self.sine_at(omega, t);
+                Motion::sine_kinematics(amplitude, omega, s, c)
             }
+            Motion::Inputs { .. } => motion.kinematics(t),
         }
-        let k = motion.kinematics(t);
-        self.last_kinematics.set(Some((t.to_bits(), k)));
-        k
+    }
+
+    /// sin(omega t) and cos(omega t) of the profile, from the one-entry cache when `t` is the
+    /// time they were last evaluated at (the same function of the same bits).
+    #[inline]
+    fn sine_at(&self, omega: f64, t: f64) -> (f64, f64) {
+        let (at, s, c) = self.last_sine.get();
+        if at == t.to_bits() {
+            return (s, c);
+        }
+        let (s, c) = math::sin_cos(omega * t);
+        self.last_sine.set((t.to_bits(), s, c));
+        (s, c)
     }
 
     /// The elastic forces at `delta` if the cache holds them (for the same bits of delta).
@@ -595,9 +663,23 @@ impl Simulation {
 
     /// Number of substeps a step to `t_end` takes at most (for bounding work per call).
     pub fn substeps_to(&self, t_end: f64) -> f64 {
+        self.substep_quotient(t_end).ceil()
+    }
+
+    /// Whether [`Self::substeps_to`] `t_end` exceeds `max`, an integer: ceil(x) > max exactly
+    /// when x > max, so the quotient is compared without its `ceil` (NaN: false for both).
+    #[inline]
+    pub fn beyond_substeps(&self, t_end: f64, max: f64) -> bool {
+        debug_assert_eq!(max, max.floor());
+        self.substep_quotient(t_end) > max
+    }
+
+    /// (t_end - time) / the shortest of the substep, sample and tick periods.
+    #[inline]
+    fn substep_quotient(&self, t_end: f64) -> f64 {
         let c = &self.cfg.control;
         let h = self.cfg.max_step.min(c.ts).min(c.sensor.ts);
-        ((t_end - self.state.time) / h).ceil()
+        (t_end - self.state.time) / h
     }
 
     /// The most substeps a step over `span` seconds can take: each substep ends at a grid
@@ -605,6 +687,10 @@ impl Simulation {
     /// strictly increases, so there are at most ceil(span / period) + 1 of each kind in it,
     /// plus the end. [`Self::do_step`] stops (an error) rather than take more.
     pub fn max_substeps(&self, span: f64) -> f64 {
+        #[cfg(test)]
+        if let Some(max) = SUBSTEP_BOUND_FOR_TESTS.with(Cell::get) {
+            return max;
+        }
         let c = &self.cfg.control;
         [self.cfg.max_step, c.sensor.ts, c.ts]
             .iter()
@@ -625,7 +711,8 @@ impl Simulation {
     /// the master cut its steps. If the stroke would be left, the run stops at the last
     /// admissible time (to within 1e-12 s, by bisection) and reports it; every result up to
     /// there stays valid.
-    pub fn do_step(&mut self, t_end: f64, inputs: &Inputs) -> Result<(), StepError> {
+    #[inline(always)]
+    pub fn do_step(&mut self, t_end: f64, inputs: &Inputs) -> Result<(), StepStop> {
         let h = self.cfg.max_step;
         let eps = GRID_EPS * h;
         let t_start = self.state.time;
@@ -636,11 +723,9 @@ impl Simulation {
             let t = self.state.time;
             taken += 1;
             if self.beyond_substep_cap(taken, t_end - t_start) {
-                return Err(StepError {
+                return Err(StepStop::SubstepBound {
                     time: t,
-                    cause: StrokeError::SubstepBound {
-                        max: self.max_substeps(t_end - t_start),
-                    },
+                    max: self.max_substeps(t_end - t_start),
                 });
             }
             // The next grid point strictly after t (a t within rounding of a grid point counts
@@ -652,10 +737,10 @@ impl Simulation {
             let t_next = if next > t_end + eps { t_end } else { next };
             if t_next <= t || t_next.is_nan() {
                 // Only reachable if time could no longer resolve a substep; never loop on it.
-                return Err(StepError {
+                return Err(StepStop::Stroke(StepError {
                     time: t,
                     cause: StrokeError::TimeResolution,
-                });
+                }));
             }
             let full = t_next == grid && (t - (k - 1.0) * h).abs() <= eps;
             let dt = if full { h } else { t_next - t };
@@ -669,7 +754,7 @@ impl Simulation {
                     let (t_ok, s_ok) = self.last_admissible(&self.state.plant, inputs, t, dt);
                     self.state.plant = s_ok;
                     self.state.time = t_ok;
-                    return Err(StepError { time: t_ok, cause });
+                    return Err(StepStop::Stroke(StepError { time: t_ok, cause }));
                 }
             }
         }
@@ -679,6 +764,8 @@ impl Simulation {
     /// Bisection for the latest time in [t0, t0 + dt) that the substep can reach: at most
     /// [`MAX_BISECTIONS`] trial substeps (the 1e-12 s tolerance needs no more for dt <= 1 s;
     /// were the cap reached, the latest admissible time found so far is returned).
+    #[cold]
+    #[inline(never)]
     fn last_admissible(
         &self,
         s: &PlantState,
@@ -707,9 +794,10 @@ impl Simulation {
 
     /// The forces of eq 12 at `s`, from the one-entry cache when `s` is the state they were
     /// last evaluated at (bit-identical: the same function of the same numbers).
+    #[inline(always)]
     fn forces_at(&self, s: &PlantState) -> Result<Forces<f64>, AssemblyError> {
         if let Some((at, f)) = self.last_forces.get() {
-            if at == *s {
+            if at.same_as(s) {
                 return Ok(f);
             }
         }
@@ -727,6 +815,7 @@ impl Simulation {
     }
 
     /// The plant outputs at the current time (the control fields are left at their defaults).
+    #[inline(always)]
     fn plant_outputs(&self, inputs: &Inputs) -> Outputs {
         let s = &self.state.plant;
         let t = self.state.time;
@@ -760,6 +849,7 @@ impl Simulation {
     }
 
     /// All outputs at the current time.
+    #[inline(always)]
     pub fn outputs(&self, inputs: &Inputs) -> Outputs {
         let mut o = self.plant_outputs(inputs);
         self.fill_sampled(&mut o, inputs);
@@ -768,6 +858,7 @@ impl Simulation {
 
     /// Completes the plant outputs `o` with the sampled ones (samples, commands, estimates),
     /// the reference, and the disturbance of eq 14.
+    #[inline(always)]
     fn fill_sampled(&self, o: &mut Outputs, inputs: &Inputs) {
         let c = &self.state.control;
         let obs = &self.cfg.control.observer;
@@ -984,9 +1075,14 @@ mod tests {
         let s = sim.state.plant;
         let (at, fe) = sim.last_fe.get().expect("F_e cached");
         assert_eq!((at, fe), (s.delta, sim.plant.elastic_forces(s.delta)));
-        let (t, k) = sim.last_kinematics.get().expect("kinematics cached");
+        let (t, sin, cos) = sim.last_sine.get();
         assert_eq!(t, sim.time().to_bits());
-        assert_eq!(k, Simulation::sine(&sim.cfg).kinematics(sim.time()));
+        let omega = 2.0 * PI * sim.cfg.frequency;
+        assert_eq!((sin, cos), math::sin_cos(omega * sim.time()));
+        assert_eq!(
+            sim.kinematics(&Simulation::sine(&sim.cfg), sim.time()),
+            Simulation::sine(&sim.cfg).kinematics(sim.time())
+        );
         let (at, f) = sim.last_forces.get().expect("forces cached");
         let direct = sim.plant.forces(s.delta, s.h, s.v).unwrap();
         assert_eq!(at, s);
@@ -995,6 +1091,30 @@ mod tests {
         assert_eq!(sim.cached_elastic_forces(s.delta), Some(fe));
         assert_eq!(sim.cached_elastic_forces(s.delta + 1e-9), None);
         assert_eq!(sim.full_decay, sim.plant.driver_decay(sim.cfg.max_step));
+    }
+
+    /// The profile's positions at the Gauss nodes of a full substep, by angle addition from
+    /// sin and cos at its start, agree with A sin(omega (t0 + s_k h)) evaluated directly to
+    /// rounding: within 1e-15 A plus the rounding of the node time itself (omega ulp(t)).
+    #[test]
+    fn gauss_node_positions_by_angle_addition() {
+        let cfg = Config::default();
+        let sim = Simulation::new(cfg.clone(), 0.0, &Inputs::default()).unwrap();
+        let (a, omega, h) = (cfg.amplitude, 2.0 * PI * cfg.frequency, cfg.max_step);
+        let mut worst: f64 = 0.0;
+        for k in 0..120_000u32 {
+            let t0 = f64::from(k) * h;
+            let (s0, c0) = sim.sine_at(omega, t0);
+            for (j, [sk, ck]) in sim.node_sincos.iter().enumerate() {
+                let t = t0 + GAUSS_NODES[j] * h;
+                let direct = a * (omega * t).sin();
+                let err = (a * (s0 * ck + c0 * sk) - direct).abs();
+                let tol = a * (1e-15 + 2.0 * omega * f64::EPSILON * t);
+                assert!(err <= tol, "t0 = {t0}, node {j}: {err:e} > {tol:e}");
+                worst = worst.max(err / a);
+            }
+        }
+        assert!(worst > 0.0 && worst < 1e-13, "{worst:e}");
     }
 
     /// Without noise the sensors read what the outputs say at the sample time: delta and
@@ -1065,7 +1185,9 @@ mod tests {
         };
         let inputs = Inputs::default();
         let mut sim = Simulation::new(cfg, 0.0, &inputs).unwrap();
-        let err = sim.do_step(1.0, &inputs).unwrap_err();
+        let Err(StepStop::Stroke(err)) = sim.do_step(1.0, &inputs) else {
+            panic!("a stroke stop")
+        };
         // 0.025 sin(pi t) = 0.02 at t = asin(0.8)/pi.
         let t_hit = (0.8f64).asin() / PI;
         assert!(

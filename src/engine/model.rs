@@ -5,11 +5,14 @@
 use super::config::validate;
 use super::error::{CoreError, StepError, ValueError};
 use super::table::{check_step, table_model, Table};
-use super::values::{inputs_of, write_outputs, write_step_outputs, Value, Values, REAL_OUTPUTS};
+use super::values::{
+    inputs_of, write_outputs, write_step_outputs, write_stopped_step_outputs, Value, Values,
+    REAL_OUTPUTS,
+};
 use crate::model::StrokeError;
 use crate::sim::{
-    self, EventResult, Inputs, MeInputs, MotionMode, Simulation, StartError, N_EVENT_INDICATORS,
-    N_STATES,
+    self, EventResult, Inputs, MeInputs, MotionMode, Simulation, StartError, StepStop,
+    N_EVENT_INDICATORS, N_STATES,
 };
 use crate::variables::{self as vars, vr, BaseType, Causality, N_VARS};
 
@@ -341,10 +344,35 @@ impl Model {
         None
     }
 
-    /// The clamping notices after a step or an event.
+    /// The clamping notices after a step or an event (the common case, both already told
+    /// or neither film clamped, inline).
+    #[inline]
     pub fn take_clamp_notices(&mut self) -> Option<[Option<Notice>; 2]> {
+        if !self.clamp_news() {
+            return None;
+        }
         let first = self.clamp_notice()?;
         Some([Some(first), self.clamp_notice()])
+    }
+
+    /// Whether [`Self::clamp_notice`] has a notice to give: a film not yet told whose
+    /// command is clamped (the same test, without building the notice).
+    #[inline]
+    fn clamp_news(&self) -> bool {
+        let Some(sim) = self.sim.as_ref() else {
+            return false;
+        };
+        const V_IN: [usize; 2] = [vars::index_const(vr::V1_IN), vars::index_const(vr::V2_IN)];
+        let v_max = sim.cfg.params.v_max;
+        (0..2).any(|film| {
+            self.told & (1u16 << (8 + film)) == 0
+                && if sim.cfg.control.enabled {
+                    sim.control().state.saturated[film]
+                } else {
+                    let u = self.values.reals.get(V_IN[film]).copied();
+                    u.is_some_and(|u| !(0.0..=v_max).contains(&u))
+                }
+        })
     }
 
     /// Before values are read: in initialization the run is rebuilt from changed values; in
@@ -482,38 +510,34 @@ impl Model {
 
     /// One communication step [t, t + h] (Co-Simulation). `Ok(Some(stop))` when the run
     /// stopped at the stroke inside it; the run has then ended.
+    #[inline(always)]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Option<StrokeStop>, CoreError> {
         let sim = self.sim.as_ref().ok_or(CoreError::NoRun)?;
         let now = sim.time();
         check_step(t, h, now, self.stop_time)?;
-        if sim.substeps_to(t + h) > MAX_SUBSTEPS_PER_CALL {
+        if sim.beyond_substeps(t + h, MAX_SUBSTEPS_PER_CALL) {
             return Err(StepError::TooLong {
                 h,
                 max_substeps: MAX_SUBSTEPS_PER_CALL,
             }
             .into());
         }
-        let inputs = self.inputs(now);
+        let inputs = inputs_of(&self.values, &self.derivs, now);
         let sim = self.sim.as_mut().ok_or(CoreError::NoRun)?;
         let result = sim.do_step(t + h, &inputs);
         // The outputs at the end of the step, from the inputs the step integrated. A step
-        // that stopped where it began, because its inputs cannot be evaluated there (an
-        // infinite acceleration (F_ext_in - F_act) / m), keeps the outputs that are valid at
-        // that time, those of the step before: none of the run's results is ever infinite.
-        let stuck = match &result {
-            Err(e) if e.time == now => {
-                let o = sim.outputs(&inputs);
-                REAL_OUTPUTS.iter().any(|(_, get)| !get(&o).is_finite())
-            }
-            _ => false,
-        };
-        if !stuck {
-            write_step_outputs(&mut self.values, sim, &inputs);
+        // that stopped early writes each output that is finite at the time it stopped; one
+        // that is not (an overflow of absurd inputs or parameters, such as an infinite
+        // acceleration (F_ext_in - F_act) / m) keeps its last value: none of the run's
+        // results is ever infinite, and a state saved there restores.
+        match &result {
+            Ok(()) => write_step_outputs(&mut self.values, sim, &inputs),
+            Err(_) => write_stopped_step_outputs(&mut self.values, sim, &inputs),
         }
         self.clear_derivatives();
         match result {
             Ok(()) => Ok(None),
-            Err(e) => {
+            Err(StepStop::Stroke(e)) => {
                 self.failed = true;
                 Ok(Some(StrokeStop {
                     t,
@@ -522,6 +546,13 @@ impl Model {
                     cause: e.cause,
                 }))
             }
+            Err(StepStop::SubstepBound { time, max }) => Err(StepError::SubstepBound {
+                t,
+                end: t + h,
+                time,
+                max,
+            }
+            .into()),
         }
     }
 
@@ -844,5 +875,102 @@ mod tests {
         me.enter_initialization();
         me.exit_initialization().unwrap();
         assert!(!me.get_reals_fast(&vrs, &mut out, Phase::Running));
+    }
+
+    /// A step that stops at the stroke after it began, at a state whose outputs overflow
+    /// (position mode, m = 1e10 kg, an imposed acceleration ramp of 1e308 m/s^3: F_int =
+    /// m delta_ddot = inf at the stop), writes no output that is not finite: each keeps its
+    /// last value, so that the saved state restores and the run's outputs stay finite.
+    #[test]
+    fn a_stop_past_the_start_writes_only_finite_outputs() {
+        use crate::engine::saved::Saved;
+        let mut m = Model::new(Interface::CoSimulation);
+        m.setup_experiment(0.0, None).unwrap();
+        m.enter_initialization();
+        let reals = [
+            (vr::MOTION_MODE, None),
+            (vr::M, Some(1e10)),
+            (vr::DELTA_IN, Some(0.019)),
+        ];
+        for (v, x) in reals {
+            match x {
+                Some(x) => m.set(&[v], |_| Value::Real(x), BaseType::Real, Phase::Configuring),
+                None => m.set(
+                    &[v],
+                    |_| Value::Int(2),
+                    BaseType::Integer,
+                    Phase::Configuring,
+                ),
+            }
+            .unwrap();
+        }
+        m.exit_initialization().unwrap();
+        m.do_step(0.0, 1e-3).unwrap();
+        let before: Vec<f64> = REAL_OUTPUTS
+            .iter()
+            .map(|(v, _)| m.values.real(*v))
+            .collect();
+        // delta_in leaves the stroke 1e-4 s into the step; delta_dot_in's acceleration grows
+        // as 1e308 (t - t0) m/s^2, 1e304 there.
+        m.set_input_derivatives(&[vr::DELTA_IN], &[1], &[10.0])
+            .unwrap();
+        m.set_input_derivatives(&[vr::DELTA_DOT_IN], &[2], &[1e308])
+            .unwrap();
+        let inputs = m.inputs(1e-3);
+        let stop = m
+            .do_step(1e-3, 1e-3)
+            .unwrap()
+            .expect("stopped at the stroke");
+        assert!(stop.time > 1e-3 && stop.time < 1.2e-3, "{stop:?}");
+        let sim = m.sim.as_ref().unwrap();
+        let at_stop = sim.outputs(&inputs);
+        assert!(!at_stop.f_int.is_finite(), "{at_stop:?}");
+        for (k, (v, get)) in REAL_OUTPUTS.iter().enumerate() {
+            let x = m.values.real(*v);
+            let name = vars::by_vr(*v).unwrap().name;
+            assert!(x.is_finite(), "{name} = {x}");
+            if !get(&at_stop).is_finite() {
+                assert_eq!(x, before[k], "{name} keeps its last value");
+            }
+        }
+        assert!(Saved::of(&m, 3).into_model(Interface::CoSimulation).is_ok());
+    }
+
+    /// A step beyond its substep bound (an internal invariant, reached here by lowering the
+    /// bound to 5 for a 10 ms step of ten substeps) is a step error of its own, the FMU's
+    /// failure (fmi2Error at the face, not the stroke's Discard), naming the bound; the run
+    /// stays at the end of its last substep, not ended, with the outputs valid there.
+    #[test]
+    fn a_step_beyond_its_substep_bound_is_an_error() {
+        let mut m = Model::new(Interface::CoSimulation);
+        m.setup_experiment(0.0, None).unwrap();
+        m.enter_initialization();
+        m.exit_initialization().unwrap();
+        crate::sim::SUBSTEP_BOUND_FOR_TESTS.with(|b| b.set(Some(5.0)));
+        let r = m.do_step(0.0, 0.01);
+        crate::sim::SUBSTEP_BOUND_FOR_TESTS.with(|b| b.set(None));
+        let e = r.expect_err("an error, not a stroke stop");
+        assert_eq!(
+            e,
+            CoreError::Step(StepError::SubstepBound {
+                t: 0.0,
+                end: 0.01,
+                time: 0.005,
+                max: 5.0
+            })
+        );
+        let text = e.to_string();
+        assert!(
+            text.contains("took more than its bound of 5 substeps")
+                && text.contains("internal invariant")
+                && text.contains("stopped at t = 0.005 s"),
+            "{text}"
+        );
+        assert!(!m.failed());
+        assert_eq!(m.time(), 0.005);
+        let sim = m.sim.as_ref().unwrap();
+        let o = sim.outputs(&m.inputs(0.005));
+        assert_eq!(m.values.real(vr::F_INT), o.f_int);
+        assert_eq!(m.values.real(vr::DELTA), o.delta);
     }
 }

@@ -194,6 +194,7 @@ pub fn value_problem(var: &vars::Var, value: Value) -> Option<ValueProblem> {
 }
 
 /// The inputs over a step starting at `t`, from the held values and input derivatives.
+#[inline(always)]
 pub fn inputs_of(values: &Values, derivs: &[[f64; 2]; N_VARS], t: f64) -> Inputs {
     // The inputs' table indices are constants.
     let poly = |i: usize| InputPoly {
@@ -248,16 +249,44 @@ pub fn write_outputs_with(
 /// The outputs after a Co-Simulation step, from the inputs the step integrated. The
 /// calculated parameters are not rewritten: they are fixed for a run, and were written when
 /// it was built ([`write_outputs`]).
+#[inline(always)]
 pub fn write_step_outputs(values: &mut Values, sim: &Simulation, inputs: &Inputs) {
     write_output_values(values, &sim.outputs(inputs));
 }
 
-fn write_output_values(values: &mut Values, o: &Outputs) {
-    write_real_outputs(&mut values.reals, o);
+/// After a step that stopped early (at the stroke): the outputs at the time it stopped, each
+/// where it is finite; one that is not (an overflow of the inputs or parameters there) keeps
+/// its last value, which is finite, as every output of a run is.
+#[cold]
+#[inline(never)]
+pub fn write_stopped_step_outputs(values: &mut Values, sim: &Simulation, inputs: &Inputs) {
+    let o = sim.outputs(inputs);
+    for (&i, (_, get)) in REAL_OUTPUT_INDEX.iter().zip(REAL_OUTPUTS) {
+        let x = get(&o);
+        if x.is_finite() {
+            values.reals[i] = x;
+        }
+    }
     for (v, get) in BOOL_OUTPUTS {
-        values.set_bool(*v, get(o));
+        values.set_bool(*v, get(&o));
     }
 }
+
+#[inline(always)]
+fn write_output_values(values: &mut Values, o: &Outputs) {
+    write_real_outputs(&mut values.reals, o);
+    for (&i, (_, get)) in BOOL_OUTPUT_INDEX.iter().zip(BOOL_OUTPUTS) {
+        if let Some(b) = values.bools.get_mut(i) {
+            *b = get(o);
+        }
+    }
+}
+
+/// The table index of each Boolean output, in the order of [`BOOL_OUTPUTS`].
+const BOOL_OUTPUT_INDEX: [usize; 2] = [
+    vars::index_const(BOOL_OUTPUTS[0].0),
+    vars::index_const(BOOL_OUTPUTS[1].0),
+];
 
 /// Reads one Real output from [`Outputs`].
 pub type RealOutput = fn(&Outputs) -> f64;
@@ -277,7 +306,7 @@ macro_rules! real_outputs {
 
         /// Writes the Real outputs of `o`: [`REAL_OUTPUTS`] without its calls through
         /// function pointers and its index look-ups (the indices are constants).
-        #[inline]
+        #[inline(always)]
         fn write_real_outputs(reals: &mut [f64], o: &Outputs) {
             let got = [$({
                 let $o = o;

@@ -23,10 +23,6 @@ pub enum StrokeError {
     NonFinite,
     /// The time can no longer resolve a substep (floating point).
     TimeResolution,
-    /// A step took more substeps than its bound ([`crate::sim::Simulation::max_substeps`]):
-    /// unreachable, since every substep ends at a grid point, a sample, a tick or the end of
-    /// the step, and time strictly increases; the cap makes the bound explicit.
-    SubstepBound { max: f64 },
 }
 
 impl std::fmt::Display for StrokeError {
@@ -37,12 +33,6 @@ impl std::fmt::Display for StrokeError {
             }
             StrokeError::Assembly(e) => e.fmt(f),
             StrokeError::NonFinite => write!(f, "the plant state became NaN or infinite"),
-            StrokeError::SubstepBound { max } => {
-                write!(
-                    f,
-                    "the step would take more than its bound of {max} substeps"
-                )
-            }
             StrokeError::TimeResolution => {
                 write!(f, "the time cannot advance by a substep in floating point")
             }
@@ -70,12 +60,27 @@ pub struct PlantState {
 }
 
 impl PlantState {
-    /// Every component is a finite number.
+    /// `self == other` (component-wise `==`, as the derived `PartialEq`), always inlined: the
+    /// key comparison of the step's forces cache.
+    #[inline(always)]
+    pub fn same_as(&self, other: &PlantState) -> bool {
+        self.delta == other.delta
+            && self.delta_dot == other.delta_dot
+            && self.h == other.h
+            && self.v == other.v
+    }
+
+    /// Every component is a finite number: 0 x is (+ or -) 0 for a finite x and NaN for an
+    /// infinite or NaN one, and a sum of zeros is 0 (one test instead of eight).
+    #[inline]
     pub fn is_finite(&self) -> bool {
         let [[a, b], [c, e]] = self.h;
-        [self.delta, self.delta_dot, a, b, c, e, self.v[0], self.v[1]]
-            .iter()
-            .all(|x| x.is_finite())
+        let z = |x: f64| x * 0.0;
+        (z(self.delta) + z(self.delta_dot))
+            + (z(a) + z(b))
+            + (z(c) + z(e))
+            + (z(self.v[0]) + z(self.v[1]))
+            == 0.0
     }
 }
 
@@ -140,13 +145,7 @@ impl Motion {
         match *self {
             Motion::Sine { amplitude, omega } => {
                 let (s, c) = math::sin_cos(omega * t);
-                let w2 = omega * omega;
-                [
-                    amplitude * s,
-                    amplitude * omega * c,
-                    -amplitude * w2 * s,
-                    -amplitude * w2 * omega * c,
-                ]
+                Self::sine_kinematics(amplitude, omega, s, c)
             }
             Motion::Inputs { delta, delta_dot } => [
                 delta.at(t),
@@ -156,6 +155,19 @@ impl Motion {
             ],
         }
     }
+    /// The kinematics of the sine `amplitude sin(omega t)` from `s = sin(omega t)` and
+    /// `c = cos(omega t)`.
+    #[inline]
+    pub fn sine_kinematics(amplitude: f64, omega: f64, s: f64, c: f64) -> [f64; 4] {
+        let w2 = omega * omega;
+        [
+            amplitude * s,
+            amplitude * omega * c,
+            -amplitude * w2 * s,
+            -amplitude * w2 * omega * c,
+        ]
+    }
+
     #[inline]
     fn position(&self, t: f64) -> f64 {
         match *self {
@@ -178,6 +190,9 @@ pub struct ImposedSubstep<'a> {
     /// The elastic forces at its start ([`Plant::elastic_forces`] of the state's delta),
     /// when known.
     pub fe_start: Option<[f64; FILMS]>,
+    /// The positions at the Gauss nodes t0 + s_k dt, when known (the profile's, by angle
+    /// addition from its sine and cosine at t0); else `motion` gives them.
+    pub nodes: Option<[f64; 3]>,
 }
 
 /// The plant: parameters plus the derived constants of its parts.
@@ -373,6 +388,7 @@ impl Plant {
             fac,
             decay: self.driver_decay(dt),
             fe_start: None,
+            nodes: None,
         };
         Ok(self.step_imposed_with(s, motion, u, t0, dt, &sub)?.0)
     }
@@ -380,7 +396,9 @@ impl Plant {
     /// [`Self::step_imposed`] with what the caller already knows about the substep (see
     /// [`ImposedSubstep`]); also returns the elastic forces F_e (eq 9) of both films at its
     /// end, which are those at the start of the next substep. The same numbers as
-    /// `step_imposed`: every value is the same function of the same arguments.
+    /// `step_imposed` when `sub.nodes` is None: every value is the same function of the same
+    /// arguments.
+    #[inline(always)]
     pub fn step_imposed_with(
         &self,
         s: &PlantState,
@@ -395,7 +413,9 @@ impl Plant {
         self.check_stroke(delta1)?;
         // The positions at the nodes first (the calls of sin keep few values live), then their
         // checks in order (the first that fails is reported, as when checked one by one).
-        let positions = GAUSS_NODES.map(|sk| motion.position(t0 + sk * dt));
+        let positions = sub
+            .nodes
+            .unwrap_or_else(|| GAUSS_NODES.map(|sk| motion.position(t0 + sk * dt)));
         let mut nodes = [[0.0; 3]; 2];
         for (k, &dk) in positions.iter().enumerate() {
             self.check_stroke(dk)?;
@@ -537,6 +557,32 @@ impl Plant {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The state is finite exactly when each of its eight components is: one infinite or
+    /// NaN component, of either sign, anywhere, makes it not finite; the largest finite
+    /// values do not.
+    #[test]
+    fn a_state_is_finite_when_each_component_is() {
+        let s = PlantState {
+            delta: 1e308,
+            delta_dot: -1e308,
+            h: [[f64::MAX, f64::MIN], [5e-324, -0.0]],
+            v: [6700.0, 0.0],
+        };
+        assert!(s.is_finite());
+        for k in 0..8 {
+            for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                let mut t = s;
+                match k {
+                    0 => t.delta = bad,
+                    1 => t.delta_dot = bad,
+                    2..=5 => t.h[(k - 2) / 2][(k - 2) % 2] = bad,
+                    _ => t.v[k - 6] = bad,
+                }
+                assert!(!t.is_finite(), "component {k} = {bad}");
+            }
+        }
+    }
     use crate::model::dual::Dual;
 
     /// docs/model.md: OFF-state stiffness dF_act/d delta at delta = 0 is 58.70 N/m for an
@@ -642,6 +688,7 @@ mod tests {
                 fac: &fac,
                 decay: plant.driver_decay(dt),
                 fe_start,
+                nodes: None,
             };
             let (got, fe_end) = plant
                 .step_imposed_with(&s, &motion, [2000.0, 0.0], t0, dt, &sub)
