@@ -436,3 +436,110 @@ fn a_model_exchange_state_the_importer_set_round_trips() {
         }
     }
 }
+
+/// A DEController instance set up for Co-Simulation (not yet initialized).
+fn controller() -> Fmu {
+    let f = Fmu::of_guid(common::linked(), model_description::controller::guid());
+    assert_eq!(f.setup(0.0), Status::Ok);
+    f
+}
+
+/// controller_state target, finding 10 (`fuzz/regressions/controller_state/value_nan_after_steps`,
+/// an FMU bug): a DEController state before the run with `reference.period = 2.9e-315` s
+/// initialized, and its steps returned fmi2OK with F_ref = NaN (both commands at V_max). The
+/// plant refuses such a period since finding 1; DEController's own parameter check had only
+/// `reference.period > 0`. Both models now share the rule (`check_reference_period`):
+/// through fmi2SetReal, a period below 1 us is refused at ExitInitializationMode naming it,
+/// and 1 us runs with a finite reference.
+#[test]
+fn controller_reference_period_too_short_for_time_is_refused() {
+    for period in [2.90116612e-315, 5.4e-312, 1e-300, 1e-7, 1e-6] {
+        let f = controller();
+        assert_eq!(f.set_real("reference.period", period), Status::Ok);
+        assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
+        let exit = unsafe { fmi2ExitInitializationMode(f.c) };
+        if period < 1e-6 {
+            assert_eq!(exit, Status::Error, "P = {period:e} s accepted");
+            let m = f.last_message();
+            assert!(
+                m.contains("reference.period") && m.contains(">= the shortest period"),
+                "P = {period:e}: {m}"
+            );
+            continue;
+        }
+        assert_eq!(exit, Status::Ok, "{:?}", f.messages());
+        for k in 0..10 {
+            assert_eq!(f.step(k as f64 * 1e-3, 1e-3), Status::Ok);
+            let f_ref = f.real("F_ref");
+            assert!(f_ref.is_finite(), "P = {period:e} s: F_ref = {f_ref}");
+        }
+    }
+}
+
+/// The same finding, as the fuzz input replays it: the state (the input from its envelope's
+/// magic on, after the target's flags, count and nine measurement bytes) is of the current
+/// format and is accepted, as a state before the run is (its parameters are checked where
+/// the API checks them); initializing it is refused naming the period. And a state with a
+/// run whose period was forged to the same value is refused at fmi2DeSerializeFMUstate by
+/// content, naming the period, the instance untouched.
+#[test]
+fn controller_state_with_too_short_reference_period_is_refused() {
+    let guid = model_description::controller::guid();
+    let data = input("controller_state", "value_nan_after_steps");
+    let at = data
+        .windows(8)
+        .position(|w| w == b"DEActFMU")
+        .expect("an envelope");
+    assert_eq!(at, 2 + 9 * 9, "the envelope follows the measurements");
+    let mut bytes = data[at..].to_vec();
+    common::oracle::reseal_for(&mut bytes, guid.as_bytes());
+    let f = controller();
+    let mut s: Fmi2FmuState = ptr::null_mut();
+    let st = unsafe {
+        fmi2DeSerializeFMUstate(f.c, bytes.as_ptr() as *const Fmi2Byte, bytes.len(), &mut s)
+    };
+    assert_eq!(st, Status::Ok, "{}", f.last_message());
+    assert_eq!(unsafe { fmi2SetFMUstate(f.c, s) }, Status::Ok);
+    assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut s) }, Status::Ok);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
+    assert_eq!(
+        unsafe { fmi2ExitInitializationMode(f.c) },
+        Status::Error,
+        "the finding's state initialized"
+    );
+    assert!(
+        f.last_message()
+            .contains("290116612 violates reference.period >= the shortest period"),
+        "{}",
+        f.last_message()
+    );
+
+    // A state with a run: a marker period, set through the API, replaced in the payload.
+    let marker = 6.123456789f64;
+    let g = controller();
+    assert_eq!(g.set_real("reference.period", marker), Status::Ok);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(g.c) }, Status::Ok);
+    assert_eq!(unsafe { fmi2ExitInitializationMode(g.c) }, Status::Ok);
+    assert_eq!(g.step(0.0, 1e-3), Status::Ok);
+    let mut bytes = own_state(g.c);
+    let pattern = marker.to_le_bytes();
+    let hits: Vec<usize> = (0..bytes.len() - 8)
+        .filter(|&i| bytes[i..i + 8] == pattern)
+        .collect();
+    assert_eq!(hits.len(), 1, "the marker period once in the payload");
+    bytes[hits[0]..hits[0] + 8].copy_from_slice(&2.90116612e-315f64.to_le_bytes());
+    common::oracle::reseal_for(&mut bytes, guid.as_bytes());
+    let before = own_state(g.c);
+    let mut s: Fmi2FmuState = ptr::null_mut();
+    let st = unsafe {
+        fmi2DeSerializeFMUstate(g.c, bytes.as_ptr() as *const Fmi2Byte, bytes.len(), &mut s)
+    };
+    assert_eq!(st, Status::Error, "a forged period with a run accepted");
+    assert!(s.is_null());
+    assert_eq!(own_state(g.c), before, "the refusal changed the instance");
+    let m = g.last_message();
+    assert!(
+        m.contains("290116612 violates reference.period >= the shortest period"),
+        "{m}"
+    );
+}

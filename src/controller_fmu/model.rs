@@ -21,7 +21,7 @@
 use super::variables::{self as cvars, VARIABLES};
 use crate::control::sensors::SensorParams;
 use crate::control::{ControlConfig, ControlLoop};
-use crate::engine::config::{MAX_PERIOD, MIN_PERIOD};
+use crate::engine::config::{check_reference_period, MAX_PERIOD, MIN_PERIOD};
 use crate::engine::error::{ConfigError, CoreError, StepError, ValueError};
 use crate::engine::table::{check_step, table_model, Table};
 use crate::engine::values::{control_config, Value, Values};
@@ -153,7 +153,9 @@ impl ControllerModel {
                 unit: " s",
             });
         }
-        Ok(())
+        // The plant's rule: a period time cannot resolve makes F_ref NaN (fuzz finding
+        // controller_state/value_nan_after_steps: reference.period = 2.9e-315 s).
+        check_reference_period(cfg.reference_period)
     }
 
     pub fn enter_initialization(&mut self) {

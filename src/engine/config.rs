@@ -143,16 +143,7 @@ pub fn validate(cfg: &Config) -> Result<(), ConfigError> {
             k_e,
         })));
     }
-    // The reference's phase t / P must stay finite at every time of a run (found by fuzzing).
-    if !(cfg.control.reference_period >= MIN_PERIOD) {
-        return Err(ConfigError::Order {
-            name: "reference.period",
-            value: cfg.control.reference_period,
-            relation: ">=",
-            bound_name: "the shortest period",
-            bound: MIN_PERIOD,
-        });
-    }
+    check_reference_period(cfg.control.reference_period)?;
     let crank = SliderCrank::new(p);
     if let Err(cause) = crank.check_range(0.0, 2.0 * p.d) {
         return Err(ConfigError::Assembly {
@@ -167,6 +158,23 @@ pub fn validate(cfg: &Config) -> Result<(), ConfigError> {
             relation: "<",
             bound_name: "d",
             bound: p.d,
+        });
+    }
+    Ok(())
+}
+
+/// The triangle reference's phase t / P must stay finite at every time of a run:
+/// `reference.period >= MIN_PERIOD` (found by fuzzing, first the plant's states, then
+/// DEController's). The one rule of both models, the plant's [`validate`] and DEController's.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+pub fn check_reference_period(period: f64) -> Result<(), ConfigError> {
+    if !(period >= MIN_PERIOD) {
+        return Err(ConfigError::Order {
+            name: "reference.period",
+            value: period,
+            relation: ">=",
+            bound_name: "the shortest period",
+            bound: MIN_PERIOD,
         });
     }
     Ok(())
