@@ -155,6 +155,12 @@ fn random_call_sequences() {
     }
     let n = call_model::calls();
     eprintln!("random_call_sequences: {cases} sequences, {n} calls, no crash");
+    // The time-event checks are exact wherever the model knows the next event.
+    let exact = call_model::EVENT_CHECKS_EXACT.load(std::sync::atomic::Ordering::Relaxed);
+    let either = call_model::EVENT_CHECKS_EITHER.load(std::sync::atomic::Ordering::Relaxed);
+    eprintln!(
+        "time-event checks of SetTime and CompletedIntegratorStep: {exact} exact, {either} either"
+    );
     if cases >= 600 {
         assert!(n >= 100_000, "only {n} calls");
     }

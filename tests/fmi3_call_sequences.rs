@@ -44,8 +44,78 @@ fn op() -> impl Strategy<Value = (bool, Op)> {
     (any::<bool>(), ops)
 }
 
+/// The tests of this binary one at a time: `run_sequence` counts every live state handle.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn event_checks() -> (usize, usize) {
+    use std::sync::atomic::Ordering::Relaxed;
+    (
+        fmi3_call_model::EVENT_CHECKS_EXACT.load(Relaxed),
+        fmi3_call_model::EVENT_CHECKS_EITHER.load(Relaxed),
+    )
+}
+
+/// Model Exchange times set before, at and past the next time event (the fuzz seed
+/// `fmi3_call_sequence/time_events`): fmi3SetTime warns exactly at the first time past the
+/// event, fmi3CompletedIntegratorStep asks for event mode exactly past it, through an FMU
+/// state and without the first event update (initialization took the samples at the start,
+/// the next event is at 1 ms). The model knows the event at each of these calls.
+#[test]
+fn set_time_and_completed_integrator_step_follow_the_next_time_event() {
+    use Op::*;
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let ops: Vec<(bool, Op)> = [
+        EnterInit,
+        ExitInit,
+        EnterContinuous,
+        SetTimeTo(4e-4),
+        Completed,
+        SetTimeTo(5e-4),
+        Reset,
+        EnterInit,
+        ExitInit,
+        UpdateDiscrete,
+        EnterContinuous,
+        SetTimeTo(4e-4),
+        Completed,
+        SaveState,
+        SetTimeTo(1e-3),
+        Completed,
+        SetTimeTo(1.5e-3),
+        Completed,
+        SetTimeTo(1.7e-3),
+        RestoreState,
+        SetTimeTo(1.2e-3),
+        Completed,
+        SetTimeTo(1e-3),
+        EnterEvent,
+        UpdateDiscrete,
+        EnterContinuous,
+        SetTimeTo(1.5e-3),
+        Completed,
+        SetTimeTo(2.5e-3),
+        Completed,
+    ]
+    .into_iter()
+    .map(|o| (true, o))
+    .collect();
+    let (exact0, either0) = event_checks();
+    let references = References::new();
+    run_sequence(&ops, Some(&references)).unwrap_or_else(|e| panic!("{e}"));
+    let (exact, either) = event_checks();
+    // Exact, each SetTimeTo and Completed but four: the time set to the event at 1 ms, the
+    // Completed there, and the two times set from or to it (within 1e-9 s of the event the
+    // FMU may take a time on either side: either).
+    assert_eq!(
+        (exact - exact0, either - either0),
+        (13, 4),
+        "exact and either checks"
+    );
+}
+
 #[test]
 fn random_call_sequences_follow_the_fmi3_state_machine() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let cases = std::env::var("FMI3_CALL_SEQUENCE_CASES")
         .ok()
         .and_then(|s| s.parse().ok())

@@ -585,9 +585,14 @@ pub fn encode_fmi3_ops(ops: &[(bool, fmi3_call_model::Op)]) -> Vec<u8> {
                     &(((h - 1e-5) / (0.05 - 1e-5) * 65535.0) as u16).to_le_bytes(),
                 );
             }
-            O::SetTimeTo(t) => {
+            // Below 0.9 ms on the decoder's grid, else the value itself.
+            O::SetTimeTo(t) if (0.0..9e-4).contains(t) => {
                 out.push(0);
                 out.extend_from_slice(&((t / 9e-4 * 65535.0) as u16).to_le_bytes());
+            }
+            O::SetTimeTo(t) => {
+                out.extend([200, 128]);
+                out.extend_from_slice(&t.to_le_bytes());
             }
             O::SetFloat64(vrs, vals, _) => {
                 out.push(vrs.len() as u8);

@@ -67,6 +67,20 @@ macro_rules! ensure_eq {
 
 pub static CALLS: AtomicUsize = AtomicUsize::new(0);
 
+/// The time-event checks of accepted fmi2SetTime and fmi2CompletedIntegratorStep calls: held
+/// to the exact rule (the next event known and not within 1e-9 s), or to "either".
+pub static EVENT_CHECKS_EXACT: AtomicUsize = AtomicUsize::new(0);
+pub static EVENT_CHECKS_EITHER: AtomicUsize = AtomicUsize::new(0);
+
+/// Counts one time-event check, exact or not.
+fn event_check(exact: bool) {
+    if exact {
+        EVENT_CHECKS_EXACT.fetch_add(1, Ordering::Relaxed);
+    } else {
+        EVENT_CHECKS_EITHER.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 pub enum Vr {
     Valid(usize),
@@ -213,8 +227,13 @@ pub struct Inst {
     t0: f64,
     /// A Model Exchange instance.
     me: bool,
-    /// The next time event as the last event update gave it; None where unknown (before the
-    /// first update, or after an operation that may have changed the run).
+    /// The next time event of a Model Exchange instance, tracked across every operation:
+    /// None before the run (a new instance, Reset, initialization); after
+    /// ExitInitializationMode the first sample or tick after the start ([`first_event`]);
+    /// then as each event update gives it (None once an update ends the run); and as a
+    /// restored FMU state holds it. Nothing else moves it: values, states and the time set by the importer
+    /// leave the clocks where they are, and an operation on one instance never changes the
+    /// other's.
     next_event: Option<f64>,
     /// A DEController instance.
     ctl: bool,
@@ -231,6 +250,8 @@ pub struct Handle {
     t0: f64,
     me: bool,
     ctl: bool,
+    /// The next time event when the state was got.
+    next_event: Option<f64>,
 }
 
 pub struct World {
@@ -335,30 +356,17 @@ fn check_commands(c: Fmi2Component) -> Result<(), String> {
 }
 
 pub fn apply(w: &mut World, op: &Op) -> Result<(), String> {
-    let r = apply_op(w, op);
-    // Only these leave the next time event where the last event update put it.
-    let keeps = matches!(
-        op,
-        Op::SetTime(..)
-            | Op::CompletedIntegratorStep(..)
-            | Op::SetContinuousStates(..)
-            | Op::GetDerivatives(..)
-            | Op::GetEventIndicators(..)
-            | Op::GetReal(..)
-            | Op::GetInteger(..)
-            | Op::GetBoolean(..)
-            | Op::GetString(..)
-            | Op::EnterEventMode(..)
-            | Op::EnterContinuousTimeMode(..)
-            | Op::NewDiscreteStates(..)
-            | Op::DebugLogging(..)
-    );
-    if !keeps {
-        for x in w.inst.iter_mut().flatten() {
-            x.next_event = None;
-        }
-    }
-    r
+    apply_op(w, op)
+}
+
+/// The first time event of a run that starts at `t0`: initialization takes the samples and
+/// ticks due at the start, so the next is one period on, the shorter of sensor.Ts and
+/// controller.Ts (as set by the sequence, read back). None if they cannot be read.
+fn first_event(c: Fmi2Component, t0: f64) -> Option<f64> {
+    let vrs = [vr::SENSOR_TS, vr::CONTROLLER_TS];
+    let mut ts = [f64::NAN; 2];
+    let s = unsafe { fmi2GetReal(c, vrs.as_ptr(), 2, ts.as_mut_ptr()) };
+    (s == Status::Ok).then(|| t0 + ts[0].min(ts[1]))
 }
 
 /// Whether time `t` lies past the time event `next` (None when unknown or too close to
@@ -450,7 +458,9 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
             )?;
             if ok {
                 ensure_eq!(s, Status::Ok);
-                w.inst[i].as_mut().unwrap().state = State::InitializationMode;
+                let x = w.inst[i].as_mut().unwrap();
+                x.state = State::InitializationMode;
+                x.next_event = None;
             }
         }
         Op::ExitInit(i) => {
@@ -461,6 +471,7 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                 "exit",
             )?;
             if s == Status::Ok {
+                let c = comp(w, i);
                 let x = w.inst[i].as_mut().unwrap();
                 x.state = if x.me {
                     State::EventMode
@@ -468,6 +479,7 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                     State::StepComplete
                 };
                 x.t = x.t0;
+                x.next_event = if x.me { first_event(c, x.t0) } else { None };
             }
         }
         Op::Terminate(i) => {
@@ -486,6 +498,7 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                 let x = w.inst[i].as_mut().unwrap();
                 x.state = State::Instantiated;
                 x.t0 = 0.0;
+                x.next_event = None;
             }
         }
         Op::SetReal(i, ref vals, a) => {
@@ -736,6 +749,7 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                     t0: x.t0,
                     me: x.me,
                     ctl: x.ctl,
+                    next_event: x.next_event,
                 });
             }
         }
@@ -751,6 +765,7 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                     x.state = h.state;
                     x.t = h.t;
                     x.t0 = h.t0;
+                    x.next_event = h.next_event;
                 }
                 _ => ensure_eq!(s, Status::Error),
             }
@@ -976,10 +991,13 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                 // Event mode is asked for exactly when the time has passed the next time
                 // event; no step events otherwise.
                 let x = w.inst[i].as_ref().unwrap();
+                event_check(past(x.t, x.next_event).is_some());
                 match past(x.t, x.next_event) {
                     Some(passed) => {
                         ensure_eq!(e, passed as i32, "t = {} next {:?}", x.t, x.next_event)
                     }
+                    // Within 1e-9 s of the event (the FMU's own tolerance is relative to
+                    // solver.max_step), or no event (the run ended): either.
                     None => ensure!(e == 0 || e == 1),
                 }
             }
@@ -998,9 +1016,9 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                 );
                 // A warning exactly when this call passes the next time event.
                 if valid {
-                    if let (Some(before), Some(now)) =
-                        (past(x.t, x.next_event), past(t, x.next_event))
-                    {
+                    let known = (past(x.t, x.next_event), past(t, x.next_event));
+                    event_check(matches!(known, (Some(_), Some(_))));
+                    if let (Some(before), Some(now)) = known {
                         ensure_eq!(
                             s == Status::Warning,
                             now && !before,

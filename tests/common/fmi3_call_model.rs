@@ -208,6 +208,14 @@ pub struct Mark {
     /// huge states make derivatives fmi3Discard), so they are held to "fmi3OK or an fmi3Error
     /// that changes nothing".
     pub perturbed: bool,
+    /// Model Exchange: the time as last set (the start time, 0, after initialization).
+    pub time: f64,
+    /// Model Exchange: the next time event, tracked across every operation. None before the
+    /// run and once an event update ends it or defines none; after
+    /// fmi3ExitInitializationMode the first sample or tick after the start ([`first_event`]);
+    /// then as each fmi3UpdateDiscreteStates gives it. An FMU state restores it with the rest of the mark;
+    /// nothing else moves it (values, states and the time leave the clocks where they are).
+    pub next_event: Option<f64>,
 }
 
 impl Mark {
@@ -216,7 +224,29 @@ impl Mark {
         t: 0.0,
         ended: false,
         perturbed: false,
+        time: 0.0,
+        next_event: None,
     };
+}
+
+/// The first time event of a run from the start time 0: initialization takes the samples
+/// and ticks due at the start, so the next is one period on, the shorter of sensor.Ts and
+/// controller.Ts (as set by the sequence, read back). None if they cannot be read.
+fn first_event(c: Fmi3Instance) -> Option<f64> {
+    let vrs = [
+        by_name("sensor.Ts").unwrap().vr,
+        by_name("controller.Ts").unwrap().vr,
+    ];
+    let mut ts = [f64::NAN; 2];
+    let s = unsafe { fmi3GetFloat64(c, vrs.as_ptr(), 2, ts.as_mut_ptr(), 2) };
+    (s == Status::Ok).then(|| ts[0].min(ts[1]))
+}
+
+/// Whether time `t` lies past the time event `next` (None when unknown or too close to
+/// call: within 1e-9 s; the FMU's own tolerance is relative to solver.max_step).
+fn past(t: f64, next: Option<f64>) -> Option<bool> {
+    let te = next?;
+    ((t - te).abs() > 1e-9).then_some(t > te)
 }
 
 /// The last serialized FMU state: its bytes, what it restores, and its interface.
@@ -234,6 +264,11 @@ pub struct Inst {
     pub m: Mark,
     saved: Option<(Fmi3FmuState, Mark)>,
     x: Option<[f64; 8]>,
+    /// What the last fmi3UpdateDiscreteStates returned: terminateSimulation,
+    /// nextEventTimeDefined, nextEventTime.
+    update: Option<(bool, bool, f64)>,
+    /// What the last fmi3CompletedIntegratorStep returned as enterEventMode.
+    enter_event_mode: Option<bool>,
 }
 
 impl Inst {
@@ -276,6 +311,8 @@ impl Inst {
             m: Mark::FRESH,
             saved: None,
             x: None,
+            update: None,
+            enter_event_mode: None,
         }
     }
 
@@ -314,7 +351,13 @@ impl Inst {
                 Op::SetParameter => fmi3SetFloat64(c, &vr("m"), 1, &0.1, 1),
                 Op::UpdateDiscrete => {
                     let (mut a, mut b, mut d, mut e, mut f, mut n) = (0, 0, 0, 0, 0, 0.0);
-                    fmi3UpdateDiscreteStates(c, &mut a, &mut b, &mut d, &mut e, &mut f, &mut n)
+                    let s =
+                        fmi3UpdateDiscreteStates(c, &mut a, &mut b, &mut d, &mut e, &mut f, &mut n);
+                    if s == Status::Ok && (b > 1 || f > 1) {
+                        return Some(Status::Fatal);
+                    }
+                    self.update = Some((b == 1, f == 1, n));
+                    s
                 }
                 Op::EnterContinuous => fmi3EnterContinuousTimeMode(c),
                 Op::EnterEvent => fmi3EnterEventMode(c),
@@ -449,6 +492,7 @@ impl Inst {
                     if s == Status::Ok && (e > 1 || t > 1) {
                         return Some(Status::Fatal);
                     }
+                    self.enter_event_mode = Some(e == 1);
                     s
                 }
                 Op::Deserialize(b) => {
@@ -631,11 +675,10 @@ fn by_arguments(inst: &Inst, op: &Op) -> Option<bool> {
                 None
             }
         }
-        // From the start time on; below 1 ms no event is passed. At or beyond it the time may
-        // pass the next time event, which the FMU tells with fmi3Warning (the model does not
-        // track the events: fmi3OK or fmi3Warning, checked where the status is compared).
-        Op::SetTimeTo(t) if t.is_finite() && *t >= 1e-3 => None,
-        Op::SetTimeTo(t) => Some(t.is_finite() && *t >= 0.0),
+        // From the start time on; fmi3OK, or fmi3Warning when this call passes the next time
+        // event (checked in `World::apply`, which tracks the event).
+        Op::SetTimeTo(t) if t.is_finite() && *t >= 0.0 => None,
+        Op::SetTimeTo(_) => Some(false),
         Op::SetStatesTo(x, a) => {
             Some(matches!(a, Arr::Some) && x.len() == N_STATES && x.iter().all(|v| v.is_finite()))
         }
@@ -720,14 +763,46 @@ impl World {
                     Some(false) if status != Status::Error => {
                         return fail(format!("{what}: {status:?}, expected fmi3Error"))
                     }
-                    None if matches!(op, Op::SetTimeTo(_))
-                        && !matches!(status, Status::Ok | Status::Warning) =>
-                    {
-                        return fail(format!(
-                            "{what}: {status:?}, expected fmi3OK or fmi3Warning"
-                        ))
+                    None if matches!(op, Op::SetTimeTo(_)) => {
+                        // A warning exactly when this call passes the next time event; either
+                        // where the event is not known or within 1e-9 s of a time.
+                        let Op::SetTimeTo(t) = op else { unreachable!() };
+                        let known = (
+                            past(before.time, before.next_event),
+                            past(*t, before.next_event),
+                        );
+                        event_check(matches!(known, (Some(_), Some(_))));
+                        let want = match known {
+                            (Some(was), Some(now)) => Some(now && !was),
+                            _ => None,
+                        };
+                        let ok = match want {
+                            Some(true) => status == Status::Warning,
+                            Some(false) => status == Status::Ok,
+                            None => matches!(status, Status::Ok | Status::Warning),
+                        };
+                        if !ok {
+                            return fail(format!(
+                                "{what}: {status:?} from time {} with the next event {:?}",
+                                before.time, before.next_event
+                            ));
+                        }
                     }
                     _ => {}
+                }
+                // fmi3CompletedIntegratorStep asks for event mode exactly when the time has
+                // passed the next time event.
+                if matches!(op, Op::Completed) && status == Status::Ok {
+                    let passed = past(before.time, before.next_event);
+                    event_check(passed.is_some());
+                    if let (Some(p), Some(e)) = (passed, inst.enter_event_mode) {
+                        if p != e {
+                            return fail(format!(
+                                "{what}: enterEventMode = {e} at time {} with the next event {:?}",
+                                before.time, before.next_event
+                            ));
+                        }
+                    }
                 }
                 // A time set past a time event is told with fmi3Warning and taken as set.
                 let status = if matches!(op, Op::SetTimeTo(_)) && status == Status::Warning {
@@ -745,11 +820,24 @@ impl World {
                         Op::Reset | Op::EnterInit => {
                             inst.m.t = 0.0;
                             inst.m.ended = false;
+                            inst.m.time = 0.0;
+                            inst.m.next_event = None;
                         }
-                        Op::SetFloat64(..)
-                        | Op::SetScalar(..)
-                        | Op::SetStatesTo(..)
-                        | Op::SetTimeTo(_) => inst.m.perturbed = true,
+                        Op::ExitInit if inst.me => inst.m.next_event = first_event(inst.c),
+                        Op::UpdateDiscrete => {
+                            inst.m.next_event = match inst.update {
+                                Some((false, true, next)) => Some(next),
+                                _ => None,
+                            };
+                        }
+                        Op::SetTime => inst.m.time = 0.0,
+                        Op::SetTimeTo(t) => {
+                            inst.m.time = *t;
+                            inst.m.perturbed = true;
+                        }
+                        Op::SetFloat64(..) | Op::SetScalar(..) | Op::SetStatesTo(..) => {
+                            inst.m.perturbed = true
+                        }
                         _ => {}
                     }
                     if matches!(op, Op::Reset) {
@@ -777,6 +865,22 @@ impl World {
         }
         Ok(())
     }
+}
+
+/// The time-event checks of accepted fmi3SetTime and fmi3CompletedIntegratorStep calls: held
+/// to the exact rule (the next event known and not within 1e-9 s), or to "either".
+pub static EVENT_CHECKS_EXACT: std::sync::atomic::AtomicUsize =
+    std::sync::atomic::AtomicUsize::new(0);
+pub static EVENT_CHECKS_EITHER: std::sync::atomic::AtomicUsize =
+    std::sync::atomic::AtomicUsize::new(0);
+
+fn event_check(exact: bool) {
+    let c = if exact {
+        &EVENT_CHECKS_EXACT
+    } else {
+        &EVENT_CHECKS_EITHER
+    };
+    c.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
 }
 
 /// The fixed patterns whose success depends on the values set before (parameters that make
