@@ -113,6 +113,31 @@ fn set_time_and_completed_integrator_step_follow_the_next_time_event() {
     );
 }
 
+/// The getters of the types this FMU has no variable of (Float32 ... UInt64, Binary, Clock)
+/// refuse every value reference and write nothing into the values (nor the Binary sizes),
+/// with nValues 0 to 2, in each interface and from Initialization Mode on; with no value
+/// references and nValues = 0 they succeed, still writing nothing.
+#[test]
+fn getters_of_absent_types_write_nothing() {
+    use Op::*;
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut ops = vec![];
+    for me in [false, true] {
+        ops.extend([(me, EnterInit)]);
+        for k in 0..fmi3_call_model::NO_SUCH_TYPE_FUNCTIONS / 2 {
+            for n in 0..3 {
+                ops.push((me, NoSuchType(k, Some(1), n)));
+                ops.push((me, NoSuchType(k, None, n)));
+            }
+        }
+        ops.push((me, ExitInit));
+        for k in 0..fmi3_call_model::NO_SUCH_TYPE_FUNCTIONS / 2 {
+            ops.push((me, NoSuchType(k, Some(u32::MAX), 2)));
+        }
+    }
+    run_sequence(&ops, None).unwrap_or_else(|e| panic!("{e}"));
+}
+
 #[test]
 fn random_call_sequences_follow_the_fmi3_state_machine() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());

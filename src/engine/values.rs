@@ -195,20 +195,24 @@ pub fn value_problem(var: &vars::Var, value: Value) -> Option<ValueProblem> {
 
 /// The inputs over a step starting at `t`, from the held values and input derivatives.
 pub fn inputs_of(values: &Values, derivs: &[[f64; 2]; N_VARS], t: f64) -> Inputs {
-    // The inputs' table indices are constants.
+    // The inputs' table indices, evaluated at compile time (a `const` item, not a call on
+    // the step path).
+    const V1_IN: usize = vars::index_const(vr::V1_IN);
+    const V2_IN: usize = vars::index_const(vr::V2_IN);
+    const DELTA_IN: usize = vars::index_const(vr::DELTA_IN);
+    const DELTA_DOT_IN: usize = vars::index_const(vr::DELTA_DOT_IN);
+    const F_EXT_IN: usize = vars::index_const(vr::F_EXT_IN);
+    const F_REF_IN: usize = vars::index_const(vr::F_REF_IN);
     let poly = |i: usize| InputPoly {
         t0: t,
         c: [values.reals[i], derivs[i][0], derivs[i][1]],
     };
     Inputs {
-        v_cmd: [
-            values.reals[vars::index_const(vr::V1_IN)],
-            values.reals[vars::index_const(vr::V2_IN)],
-        ],
-        delta: poly(vars::index_const(vr::DELTA_IN)),
-        delta_dot: poly(vars::index_const(vr::DELTA_DOT_IN)),
-        f_ext: poly(vars::index_const(vr::F_EXT_IN)),
-        f_ref: values.reals[vars::index_const(vr::F_REF_IN)],
+        v_cmd: [values.reals[V1_IN], values.reals[V2_IN]],
+        delta: poly(DELTA_IN),
+        delta_dot: poly(DELTA_DOT_IN),
+        f_ext: poly(F_EXT_IN),
+        f_ref: values.reals[F_REF_IN],
     }
 }
 

@@ -547,12 +547,14 @@ unsafe fn no_such_type(c: Fmi3Instance, k: u8, v: Option<u32>, n: usize) -> Stat
         None => (null(), 0),
     };
     // Values are never read or written: a refusal comes first, and no values with no
-    // value references is fmi3OK. A large buffer all the same, in case.
-    let mut buf = [0u64; 16];
+    // value references is fmi3OK. A buffer of nValues (at most 16) values all the same, filled
+    // with a pattern that must be there after the call.
+    const PATTERN: u64 = 0xa5a5_5a5a_c3c3_3c3c;
+    let mut buf = [PATTERN; 16];
     let p = buf.as_mut_ptr() as *mut u8;
     let n = n.min(16);
-    let mut sizes = [0usize; 16];
-    unsafe {
+    let mut sizes = [usize::MAX; 16];
+    let s = unsafe {
         match k % NO_SUCH_TYPE_FUNCTIONS {
             0 => fmi3GetFloat32(c, vp, nv, p as *mut f32, n),
             1 => fmi3GetInt8(c, vp, nv, p as *mut i8, n),
@@ -573,7 +575,13 @@ unsafe fn no_such_type(c: Fmi3Instance, k: u8, v: Option<u32>, n: usize) -> Stat
             16 => fmi3SetBinary(c, vp, nv, sizes.as_ptr(), p as *const Fmi3Binary, n),
             _ => fmi3SetClock(c, vp, nv, p),
         }
+    };
+    // A getter that wrote a value (or a size) of a variable the FMU does not have: a broken
+    // output argument, which the model reports as fmi3Fatal.
+    if buf.iter().any(|&x| x != PATTERN) || sizes.iter().any(|&z| z != usize::MAX) {
+        return Status::Fatal;
     }
+    s
 }
 
 /// Functions of capabilities this FMU does not offer.
