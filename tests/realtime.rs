@@ -63,6 +63,11 @@ struct Report {
     /// Logger calls in the window, and a failed FMI status (+1; 0: none) with its call.
     logged: AtomicU64,
     failed: AtomicU64,
+    /// The last allocation's step (+1; 0: none), and the first logger call's function and
+    /// step (+1; 0: none).
+    alloc_last_step: AtomicU64,
+    logged_call: AtomicU64,
+    logged_step: AtomicU64,
 }
 
 static REPORT: AtomicPtr<Report> = AtomicPtr::new(std::ptr::null_mut());
@@ -97,6 +102,7 @@ impl Counting {
                 r.alloc_step.store(r.step.load(Relaxed) + 1, Relaxed);
                 r.alloc_size.store(size as u64, Relaxed);
             }
+            r.alloc_last_step.store(r.step.load(Relaxed) + 1, Relaxed);
         }
     }
 }
@@ -130,14 +136,20 @@ unsafe extern "C" fn logger2(
     _cat: *const c_char,
     _msg: *const c_char,
 ) {
-    if let (true, Some(r)) = (ARMED.load(Relaxed), report()) {
-        r.logged.fetch_add(1, Relaxed);
-    }
+    logged();
 }
 
 unsafe extern "C" fn logger3(_env: *mut c_void, _s: S3, _cat: *const c_char, _msg: *const c_char) {
+    logged();
+}
+
+/// Counts a logger call in the window (the first located as an allocation is).
+fn logged() {
     if let (true, Some(r)) = (ARMED.load(Relaxed), report()) {
-        r.logged.fetch_add(1, Relaxed);
+        if r.logged.fetch_add(1, Relaxed) == 0 {
+            r.logged_call.store(r.call.load(Relaxed), Relaxed);
+            r.logged_step.store(r.step.load(Relaxed) + 1, Relaxed);
+        }
     }
 }
 
@@ -211,38 +223,75 @@ struct Case {
     controller: bool,
     /// V1_in, V2_in, delta_in, F_ext_in (each mode ignores some: told once, in the warm-up).
     inputs: [f64; 4],
+    /// The step of the window from which V1_in lies above V_max (open loop): the driver clamps
+    /// it, and the step's once-per-run notice (a warning) comes there, inside the window.
+    saturate_at: Option<u64>,
+    /// logStatusWarning on: the notice is then formatted and logged, once, in its step (the
+    /// one allocation and logger call allowed); off (every other case), nothing is.
+    warnings: bool,
 }
 
-const CASES: [Case; 5] = [
+/// The step of the saturating cases at which V1_in jumps above V_max.
+const SATURATE_AT: u64 = WARM_UP + 5_000;
+
+const CASES: [Case; 7] = [
     Case {
         name: "profile, closed loop (default)",
         mode: 1,
         controller: true,
         inputs: [2000.0, 2000.0, 0.0, 0.0],
+        saturate_at: None,
+        warnings: false,
     },
     Case {
         name: "profile, open loop",
         mode: 1,
         controller: false,
         inputs: [2000.0, 2000.0, 0.0, 0.0],
+        saturate_at: None,
+        warnings: false,
+    },
+    // The step that clamps V1_in gives its notice in the window: with logStatusWarning off it
+    // formats nothing (Boundary::tell is not a cold path here); with it on, once.
+    Case {
+        name: "profile, open loop, V1_in above V_max, warnings off",
+        mode: 1,
+        controller: false,
+        inputs: [2000.0, 2000.0, 0.0, 0.0],
+        saturate_at: Some(SATURATE_AT),
+        warnings: false,
+    },
+    Case {
+        name: "profile, open loop, V1_in above V_max, warnings on",
+        mode: 1,
+        controller: false,
+        inputs: [2000.0, 2000.0, 0.0, 0.0],
+        saturate_at: Some(SATURATE_AT),
+        warnings: true,
     },
     Case {
         name: "position, closed loop",
         mode: 2,
         controller: true,
         inputs: [2000.0, 2000.0, 0.001, 0.0],
+        saturate_at: None,
+        warnings: false,
     },
     Case {
         name: "position, open loop",
         mode: 2,
         controller: false,
         inputs: [2000.0, 2000.0, 0.001, 0.0],
+        saturate_at: None,
+        warnings: false,
     },
     Case {
         name: "force, open loop",
         mode: 3,
         controller: false,
         inputs: [2000.0, 2000.0, 0.0, 0.3],
+        saturate_at: None,
+        warnings: false,
     },
 ];
 
@@ -287,6 +336,9 @@ fn h_of(k: u64) -> f64 {
 fn inputs_of(c: &Case, k: u64) -> [f64; 4] {
     let mut u = c.inputs;
     u[0] += (k % 10) as f64;
+    if c.saturate_at.is_some_and(|at| k >= at) {
+        u[0] = 7000.0; // above V_max = 6700 V
+    }
     u
 }
 
@@ -327,8 +379,9 @@ fn child2(c: &Case) -> ! {
             f2::fmi2Instantiate(name.as_ptr(), 1, guid.as_ptr(), res.as_ptr(), &cb, 0, 0);
         assert!(!comp.is_null());
         // The once-per-run warnings (the first clamped command) are turned off, as in a loop
-        // that must not allocate (docs/performance.md).
-        assert_eq!(f2::fmi2SetDebugLogging(comp, 0, 1, &warn.as_ptr()), S2::Ok);
+        // that must not allocate (docs/performance.md); on in the case that counts them.
+        let on = c.warnings as c_int;
+        assert_eq!(f2::fmi2SetDebugLogging(comp, on, 1, &warn.as_ptr()), S2::Ok);
         assert_eq!(f2::fmi2SetupExperiment(comp, 0, 0.0, 0.0, 0, 0.0), S2::Ok);
         let on = c.controller as c_int;
         assert_eq!(
@@ -404,7 +457,8 @@ fn child3(c: &Case) -> ! {
             None,
         );
         assert!(!inst.is_null());
-        assert_eq!(f3::fmi3SetDebugLogging(inst, 0, 1, &warn.as_ptr()), S3::Ok);
+        let on = c.warnings as u8;
+        assert_eq!(f3::fmi3SetDebugLogging(inst, on, 1, &warn.as_ptr()), S3::Ok);
         let on = c.controller as u8;
         assert_eq!(
             f3::fmi3SetBoolean(inst, &vr("controller.enabled"), 1, &on, 1),
@@ -481,10 +535,13 @@ struct Child {
     what: String,
     pid: libc::pid_t,
     page: *mut c_void,
+    /// The one notice the window must log (with logStatusWarning on): the step function
+    /// (index into CALLS) and the step; its formatting may allocate there, and nowhere else.
+    notice: Option<(u64, u64)>,
 }
 
 /// Forks a child that runs `run` (all children run at once: the machine's cores share them).
-fn spawn(what: String, run: impl FnOnce()) -> Child {
+fn spawn(what: String, notice: Option<(u64, u64)>, run: impl FnOnce()) -> Child {
     // SAFETY: an anonymous shared page; the parent is single-threaded (harness = false), so
     // the child may run Rust code after fork.
     unsafe {
@@ -504,13 +561,27 @@ fn spawn(what: String, run: impl FnOnce()) -> Child {
             run();
             libc::_exit(5);
         }
-        Child { what, pid, page }
+        Child {
+            what,
+            pid,
+            page,
+            notice,
+        }
     }
+}
+
+fn call_name(i: u64) -> &'static str {
+    CALLS.get(i as usize).copied().unwrap_or("?")
 }
 
 /// Waits for a child and says what it met (None: nothing).
 fn collect(c: Child) -> Option<String> {
-    let Child { what, pid, page } = c;
+    let Child {
+        what,
+        pid,
+        page,
+        notice,
+    } = c;
     // SAFETY: the child's pid and its shared page, unmapped here once.
     unsafe {
         let r = &*(page as *const Report);
@@ -529,7 +600,28 @@ fn collect(c: Child) -> Option<String> {
             ));
         }
         let n = r.allocs.load(Relaxed);
-        if n > 0 {
+        let logged = r.logged.load(Relaxed);
+        // With the notice expected: logged once, in its step, and allocating only there.
+        let in_notice = |call: u64, step: u64| notice == Some((call, step));
+        let notice_ok = match notice {
+            None => true,
+            Some((call, step)) => {
+                if !(logged == 1
+                    && in_notice(r.logged_call.load(Relaxed), r.logged_step.load(Relaxed) - 1))
+                {
+                    problems.push(format!(
+                        "{logged} logger call(s) where one, the notice of {} at step {step}, was due (the first in {} at step {})",
+                        call_name(call),
+                        call_name(r.logged_call.load(Relaxed)),
+                        r.logged_step.load(Relaxed) as i64 - 1
+                    ));
+                }
+                n == 0
+                    || (in_notice(r.alloc_call.load(Relaxed), r.alloc_step.load(Relaxed) - 1)
+                        && r.alloc_last_step.load(Relaxed) == r.alloc_step.load(Relaxed))
+            }
+        };
+        if n > 0 && (notice.is_none() || !notice_ok) {
             problems.push(format!(
                 "{n} allocator call(s), the first in {} at step {} ({} bytes)",
                 call(r.alloc_call.load(Relaxed)),
@@ -537,9 +629,12 @@ fn collect(c: Child) -> Option<String> {
                 r.alloc_size.load(Relaxed)
             ));
         }
-        let logged = r.logged.load(Relaxed);
-        if logged > 0 {
-            problems.push(format!("{logged} logger call(s)"));
+        if logged > 0 && notice.is_none() {
+            problems.push(format!(
+                "{logged} logger call(s), the first in {} at step {}",
+                call(r.logged_call.load(Relaxed)),
+                r.logged_step.load(Relaxed) - 1
+            ));
         }
         let failed = r.failed.load(Relaxed);
         if failed > 0 {
@@ -611,10 +706,11 @@ fn cold(name: &str) -> bool {
         // (a Once); afterwards OnceLock::get_or_init is one acquire load.
         "std::sync::once_lock::OnceLock<T>::initialize",
         // The FMU's messages (an error, a Discard at the stroke end, a once-per-run warning):
-        // formatted and handed to the importer's logger, which may do anything.
+        // formatted and handed to the importer's logger, which may do anything. Not
+        // Boundary::tell, which the step calls: with its category off it must format nothing
+        // (the walk goes through it, and the saturating cases run it in the window).
         "alloc::fmt::format",
         "de_actuator::face::Boundary::log",
-        "de_actuator::face::Boundary::tell",
         "de_actuator::face::Boundary::fail",
         "de_actuator::face::Boundary::error",
     ];
@@ -824,12 +920,19 @@ fn main() {
             if only.as_deref().is_some_and(|o| !what.contains(o)) {
                 continue;
             }
-            children.push(spawn(what, || child(c)));
+            // The step function's index in CALLS: fmi2DoStep 1, fmi3DoStep 5.
+            let do_step = if face == "FMI 2.0" { 1 } else { 5 };
+            let notice = c.saturate_at.filter(|_| c.warnings).map(|k| (do_step, k));
+            children.push(spawn(what, notice, || child(c)));
         }
     }
     for c in children {
         let what = c.what.clone();
+        let notice = c.notice.is_some();
         match collect(c) {
+            None if notice => eprintln!(
+                "{what}: {STEPS} steps, no system call; one message, the notice, allocating in its step only"
+            ),
             None => eprintln!("{what}: {STEPS} steps, no system call, allocation or message"),
             Some(p) => problems.push(p),
         }
