@@ -177,31 +177,75 @@ fn assert_refused(name: &str, why: &[&str]) {
     }
 }
 
-/// fmu_state target, finding 3 (`controller_internals_nan`, of the format before the interface
-/// byte; `controller_internals_nan_2`, the same forgery in the current format): a state whose
-/// controller holds NaN estimates, samples and held measurements, with every output finite,
-/// was accepted, and one step later est.* were NaN while the step returned fmi2OK. A run
-/// never holds them (its samples are of a finite plant state), so the state is refused
-/// naming the first field. The old input is refused at its envelope.
+/// The inputs of findings 1-4 as found (`reference_period_subnormal`,
+/// `film_lambda_r_subnormal`, `controller_internals_nan`, `saved_output_nan`) are states of
+/// the format before the interface byte: today they are refused at the envelope, with or
+/// without the fixes, naming the unknown interface, and prove only that. Each fix is proved by
+/// the same forgery in the current format (the `_2` inputs, in the tests below), which reaches
+/// the rule the fix added.
+#[test]
+fn inputs_of_the_format_before_the_interface_byte_are_refused_at_the_envelope() {
+    for name in [
+        "reference_period_subnormal",
+        "film_lambda_r_subnormal",
+        "controller_internals_nan",
+        "saved_output_nan",
+    ] {
+        assert_refused(name, &["unknown interface (code 38)"]);
+    }
+}
+
+/// fmu_state target, finding 1 in the current format (`reference_period_subnormal_2`: a state
+/// with a run, stepped 1 ms, whose reference.period is 5.4e-312 s): refused at
+/// fmi2DeSerializeFMUstate by the parameter rule (`check_reference_period`), naming the period.
+/// Without the rule it is accepted and steps to F_ref = NaN.
+#[test]
+fn a_state_with_a_reference_period_below_the_resolution_of_time_is_refused() {
+    assert_refused(
+        "reference_period_subnormal_2",
+        &[
+            "reference.period = ",
+            "violates reference.period >= the shortest period",
+        ],
+    );
+}
+
+/// fmu_state target, finding 2 in the current format (`film_lambda_r_subnormal_2`: a state with
+/// a run whose film.lambda_r is 3.26e-312): refused at fmi2DeSerializeFMUstate by the film's
+/// finite-forces rule (`ConfigError::FilmForces`), naming the parameter.
+#[test]
+fn a_state_with_film_constants_that_overflow_is_refused() {
+    assert_refused(
+        "film_lambda_r_subnormal_2",
+        &[
+            "film.lambda_r = ",
+            "the film's forces at rest are not finite",
+        ],
+    );
+}
+
+/// fmu_state target, finding 3 (`controller_internals_nan_2`, the current format): a state
+/// whose controller holds NaN estimates, samples and held measurements, with every output
+/// finite, was accepted, and one step later est.* were NaN while the step returned fmi2OK. A
+/// run never holds them (its samples are of a finite plant state), so `ControlState::check`
+/// refuses the state, naming the first field.
 #[test]
 fn controller_internals_nan_are_refused() {
     assert_refused(
         "controller_internals_nan_2",
         &["meas[0] = NaN", "not finite"],
     );
-    assert_refused("controller_internals_nan", &["interface"]);
 }
 
-/// fmu_state target, finding 4 (`saved_output_nan`, old format; `saved_output_nan_2`, the same
-/// in the current format): a state with a run whose saved delta_ddot is NaN was accepted, and
-/// fmi2GetReal returned NaN until the next step. Refused, naming the output.
+/// fmu_state target, finding 4 (`saved_output_nan_2`, the current format): a state with a run
+/// whose saved delta_ddot is NaN was accepted, and fmi2GetReal returned NaN until the next
+/// step. `Saved::into_model` refuses it, naming the output.
 #[test]
 fn saved_output_nan_is_refused() {
     assert_refused(
         "saved_output_nan_2",
         &["delta_ddot = NaN", "not a finite number"],
     );
-    assert_refused("saved_output_nan", &["interface"]);
 }
 
 /// fmu_state target, `crash-d5265dbb...` (60 s CI run): a terminated state whose saved F_ve2 is
