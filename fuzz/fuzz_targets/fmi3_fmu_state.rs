@@ -27,13 +27,12 @@ use de_actuator::fmi3::model_description::instantiation_token;
 use de_actuator::fmi3::types::*;
 use de_actuator::fmu_state;
 use de_actuator::sim::N_STATES;
-use de_actuator::variables::{vr, Causality, Kind, VARIABLES};
+use de_actuator::variables::{vr, Causality};
 // The instances of the shared FMI 3.0 call model: created with this binary's token, freed on
 // drop, and their own state serialized by `snapshot`.
 use de_actuator_fuzz::fmi3_call_model::Inst;
-use de_actuator_fuzz::reseal_for;
+use de_actuator_fuzz::{deserialize_then_run, real_vrs, reseal_for};
 use libfuzzer_sys::fuzz_target;
-use std::ptr::null_mut;
 
 /// Outputs fed by the controller's held samples and observer estimates: not checked after a
 /// step, as in `fmu_state` (docs/fuzzing.md, the open finding on controller internals).
@@ -45,32 +44,6 @@ const CONTROLLER_INTERNALS: [u32; 6] = [
     vr::EST_F_DIST,
     vr::EST_F_INT,
 ];
-
-fn serialize(c: Fmi3Instance, s: Fmi3FmuState) -> Vec<u8> {
-    let mut n = 0;
-    assert_eq!(
-        unsafe { fmi3SerializedFMUStateSize(c, s, &mut n) },
-        Status::Ok
-    );
-    let mut b = vec![0u8; n];
-    assert_eq!(
-        unsafe { fmi3SerializeFMUState(c, s, b.as_mut_ptr(), n) },
-        Status::Ok
-    );
-    b
-}
-
-fn deserialize(c: Fmi3Instance, b: &[u8], s: &mut Fmi3FmuState) -> Status {
-    unsafe { fmi3DeserializeFMUState(c, b.as_ptr(), b.len(), s) }
-}
-
-fn reals(kind: fn(&de_actuator::variables::Var) -> bool) -> Vec<u32> {
-    VARIABLES
-        .iter()
-        .filter(|v| matches!(v.kind, Kind::Real { .. }) && kind(v))
-        .map(|v| v.vr)
-        .collect()
-}
 
 fn get(c: Fmi3Instance, vrs: &[u32]) -> (Status, Vec<f64>) {
     let mut out = vec![f64::NAN; vrs.len()];
@@ -115,8 +88,8 @@ fn check_outputs(
 /// What one instance did from the restored state: statuses and output bits.
 fn run_from(me: bool, c: Fmi3Instance, state: Fmi3FmuState, steps: usize, h: f64) -> Vec<u64> {
     assert_eq!(unsafe { fmi3SetFMUState(c, state) }, Status::Ok);
-    let outputs = reals(|v| v.causality == Causality::Output);
-    let params = reals(|v| v.causality == Causality::Parameter);
+    let outputs = real_vrs(|v| v.causality == Causality::Output);
+    let params = real_vrs(|v| v.causality == Causality::Parameter);
     let mut trace = vec![];
     // A state before the run (Instantiated or Initialization Mode; the time cannot be read or
     // is the start time): enter and exit initialization as far as the call state allows.
@@ -320,53 +293,13 @@ fuzz_target!(|data: &[u8]| {
         );
         assert_eq!(fmi3ExitInitializationMode(a.c), Status::Ok);
     }
-    let before = a.snapshot();
-    let mut existing: Fmi3FmuState = null_mut();
-    let existing_bytes = if overwrite {
-        assert_eq!(unsafe { fmi3GetFMUState(a.c, &mut existing) }, Status::Ok);
-        Some(serialize(a.c, existing))
-    } else {
-        None
-    };
-    let mut state = existing;
-    let s = deserialize(a.c, &bytes, &mut state);
-    assert_eq!(
-        a.snapshot(),
-        before,
-        "fmi3DeserializeFMUState changed the instance"
+    deserialize_then_run(
+        &a,
+        &bytes,
+        overwrite,
+        |inst, state| run_from(me, inst.c, state, steps, h),
+        || Inst::new(me),
     );
-    match s {
-        Status::Error => {
-            assert_eq!(state, existing, "a refused state changed the handle");
-            if let Some(b) = &existing_bytes {
-                assert_eq!(
-                    &serialize(a.c, state),
-                    b,
-                    "a refused state overwrote the existing one"
-                );
-            }
-        }
-        Status::Ok => {
-            assert!(!state.is_null());
-            let b1 = serialize(a.c, state);
-            let mut again: Fmi3FmuState = null_mut();
-            assert_eq!(
-                deserialize(a.c, &b1, &mut again),
-                Status::Ok,
-                "re-serialized state refused"
-            );
-            assert_eq!(serialize(a.c, again), b1, "re-serialized state differs");
-            assert_eq!(unsafe { fmi3FreeFMUState(a.c, &mut again) }, Status::Ok);
-            let ta = run_from(me, a.c, state, steps, h);
-            let b = Inst::new(me);
-            let tb = run_from(me, b.c, state, steps, h);
-            assert!(ta == tb, "two instances restored from one state diverge");
-        }
-        other => panic!("fmi3DeserializeFMUState returned {other:?}"),
-    }
-    if !state.is_null() {
-        assert_eq!(unsafe { fmi3FreeFMUState(a.c, &mut state) }, Status::Ok);
-    }
     drop(a);
     assert!(fmu_state::Handles::live() == 0, "state handles left behind");
 });

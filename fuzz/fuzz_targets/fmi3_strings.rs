@@ -28,19 +28,14 @@ use de_actuator::fmi3::exports::*;
 use de_actuator::fmi3::model_description::instantiation_token;
 use de_actuator::fmi3::types::*;
 use de_actuator::fmi3::variables::{self as v3, Type3};
-use de_actuator::log::LOG_CATEGORIES;
 use de_actuator::variables::vr;
-use de_actuator_fuzz::{strict_logger3, Reader, Recorder, FOREIGN_ENV_CALLS};
+use de_actuator_fuzz::{
+    categories_declared, check_log, check_refusal_message, cstring, identity_bytes, strict_logger3,
+    Reader, Recorder,
+};
 use libfuzzer_sys::fuzz_target;
 use std::ffi::{CStr, CString};
 use std::ptr::null;
-
-fn cstring(mut b: Vec<u8>) -> CString {
-    if let Some(n) = b.iter().position(|&c| c == 0) {
-        b.truncate(n);
-    }
-    CString::new(b).expect("cut at the first NUL")
-}
 
 fn get_label(c: Fmi3Instance) -> Vec<u8> {
     let mut p: Fmi3String = null();
@@ -50,17 +45,6 @@ fn get_label(c: Fmi3Instance) -> Vec<u8> {
     );
     assert!(!p.is_null());
     unsafe { CStr::from_ptr(p) }.to_bytes().to_vec()
-}
-
-fn check_log(rec: &Recorder) {
-    let v = rec.violations();
-    assert!(v.is_empty(), "logger rules broken: {v:?}");
-    let f = FOREIGN_ENV_CALLS.lock().unwrap().clone();
-    assert!(f.is_empty(), "{f:?}");
-}
-
-fn contains(hay: &[u8], needle: &[u8]) -> bool {
-    needle.is_empty() || hay.windows(needle.len()).any(|w| w == needle)
 }
 
 /// A value reference: the label, any variable of the FMI 3.0 table, or any number.
@@ -82,22 +66,7 @@ fuzz_target!(|data: &[u8]| {
     let flags = r.u8();
     let name = cstring(r.bytes(64));
     let token_ok = instantiation_token().as_bytes().to_vec();
-    let token_bytes = match (flags >> 3) & 3 {
-        0 => Some(token_ok.clone()),
-        1 => {
-            let mut g = token_ok.clone();
-            let at = r.u8() as usize % (g.len() + 1);
-            let b = r.u8();
-            if at == g.len() {
-                g.push(b);
-            } else {
-                g[at] = b;
-            }
-            Some(g)
-        }
-        2 => Some(r.bytes(64)),
-        _ => None,
-    };
+    let token_bytes = identity_bytes(&mut r, (flags >> 3) & 3, &token_ok);
     let token = token_bytes.map(cstring);
     let path = cstring(r.bytes(96));
     let n_cats = r.u8() % 4;
@@ -286,28 +255,16 @@ fuzz_target!(|data: &[u8]| {
         .last()
         .cloned()
         .expect("a refused call is logged");
-    assert!(
-        contains(&last.text, b"fmi3DoStep"),
-        "{:?}",
-        String::from_utf8_lossy(&last.text)
-    );
-    if std::str::from_utf8(&label).is_ok() {
-        assert!(
-            contains(&last.text, &label),
-            "label lost: {:?}",
-            String::from_utf8_lossy(&last.text)
-        );
-    }
+    check_refusal_message(&last.text, &last.text, b"fmi3DoStep", &label);
 
     // Categories: accepted exactly when every one is declared.
     let ptrs: Vec<Fmi3String> = cats.iter().map(|s| s.as_ptr()).collect();
     let s = unsafe { fmi3SetDebugLogging(c, 1, ptrs.len(), ptrs.as_ptr()) };
-    let known = cats.iter().all(|s| {
-        LOG_CATEGORIES
-            .iter()
-            .any(|k| k.0.as_bytes() == s.as_bytes())
-    });
-    assert_eq!(s == Status::Ok, known, "fmi3SetDebugLogging {cats:?}");
+    assert_eq!(
+        s == Status::Ok,
+        categories_declared(&cats),
+        "fmi3SetDebugLogging {cats:?}"
+    );
 
     unsafe {
         assert_eq!(fmi3ExitInitializationMode(c), Status::Ok);

@@ -21,10 +21,9 @@
 use de_actuator::fmi2::exports::*;
 use de_actuator::fmi2::types::*;
 use de_actuator::fmu_state;
-use de_actuator::variables::{Causality, Kind, VARIABLES};
-use de_actuator_fuzz::{common, reseal};
+use de_actuator::variables::Causality;
+use de_actuator_fuzz::{common, deserialize_then_run, real_vrs, reseal};
 use libfuzzer_sys::fuzz_target;
-use std::ptr;
 
 /// The documented reasons a step from an accepted state is refused (fmi2Error), by the words
 /// of their messages: a call state that does not step (stepFailed, terminated, as saved), a
@@ -34,38 +33,6 @@ const DOCUMENTED_REFUSALS: [&str; 3] = [
     "ends after stopTime",
     "would take more than",
 ];
-
-fn serialize(c: Fmi2Component, s: Fmi2FmuState) -> Vec<u8> {
-    let mut n = 0;
-    assert_eq!(
-        unsafe { fmi2SerializedFMUstateSize(c, s, &mut n) },
-        Status::Ok
-    );
-    let mut b = vec![0u8; n];
-    let st = unsafe { fmi2SerializeFMUstate(c, s, b.as_mut_ptr() as *mut Fmi2Byte, n) };
-    assert_eq!(st, Status::Ok);
-    b
-}
-
-fn own_state_bytes(c: Fmi2Component) -> Vec<u8> {
-    let mut s: Fmi2FmuState = ptr::null_mut();
-    assert_eq!(unsafe { fmi2GetFMUstate(c, &mut s) }, Status::Ok);
-    let b = serialize(c, s);
-    assert_eq!(unsafe { fmi2FreeFMUstate(c, &mut s) }, Status::Ok);
-    b
-}
-
-fn deserialize(c: Fmi2Component, b: &[u8], s: &mut Fmi2FmuState) -> Status {
-    unsafe { fmi2DeSerializeFMUstate(c, b.as_ptr() as *const Fmi2Byte, b.len(), s) }
-}
-
-fn reals(kind: fn(&de_actuator::variables::Var) -> bool) -> Vec<u32> {
-    VARIABLES
-        .iter()
-        .filter(|v| matches!(v.kind, Kind::Real { .. }) && kind(v))
-        .map(|v| v.vr)
-        .collect()
-}
 
 fn get(c: Fmi2Component, vrs: &[u32]) -> (Status, Vec<f64>) {
     let mut out = vec![f64::NAN; vrs.len()];
@@ -92,8 +59,8 @@ fn assert_outputs_finite(c: Fmi2Component, outputs: &[u32], when: &str) -> Vec<f
 fn run_from(f: &common::Fmu, state: Fmi2FmuState, steps: usize, h: f64) -> Vec<u64> {
     let c = f.c;
     assert_eq!(unsafe { fmi2SetFMUstate(c, state) }, Status::Ok);
-    let outputs = reals(|v| v.causality == Causality::Output);
-    let params = reals(|v| v.causality == Causality::Parameter);
+    let outputs = real_vrs(|v| v.causality == Causality::Output);
+    let params = real_vrs(|v| v.causality == Causality::Parameter);
     let mut trace = vec![];
     // A state before the run: initialize it (the parameters may be refused there, as through
     // the API); a state with a run answers fmi2GetRealStatus.
@@ -188,56 +155,13 @@ fuzz_target!(|data: &[u8]| {
 
     let a = common::Fmu::started(&[], &[]);
     assert_eq!(a.step(0.0, 1e-3), Status::Ok);
-    let before = own_state_bytes(a.c);
-    let mut existing: Fmi2FmuState = ptr::null_mut();
-    let existing_bytes = if overwrite {
-        assert_eq!(unsafe { fmi2GetFMUstate(a.c, &mut existing) }, Status::Ok);
-        Some(serialize(a.c, existing))
-    } else {
-        None
-    };
-    let mut state = existing;
-    let s = deserialize(a.c, &bytes, &mut state);
-    assert_eq!(
-        own_state_bytes(a.c),
-        before,
-        "fmi2DeSerializeFMUstate changed the instance"
+    deserialize_then_run(
+        &a,
+        &bytes,
+        overwrite,
+        |f, state| run_from(f, state, steps, h),
+        common::Fmu::new,
     );
-    match s {
-        Status::Error => {
-            assert_eq!(state, existing, "a refused state changed the handle");
-            if let Some(b) = &existing_bytes {
-                assert_eq!(
-                    &serialize(a.c, state),
-                    b,
-                    "a refused state overwrote the existing one"
-                );
-            }
-        }
-        Status::Ok => {
-            assert!(!state.is_null());
-            // Round trip: what was accepted serializes to bytes that are accepted and reproduce
-            // themselves.
-            let b1 = serialize(a.c, state);
-            let mut again: Fmi2FmuState = ptr::null_mut();
-            assert_eq!(
-                deserialize(a.c, &b1, &mut again),
-                Status::Ok,
-                "re-serialized state refused"
-            );
-            assert_eq!(serialize(a.c, again), b1, "re-serialized state differs");
-            assert_eq!(unsafe { fmi2FreeFMUstate(a.c, &mut again) }, Status::Ok);
-            // Stepping like a state the FMU could produce, twice: in this instance and in another.
-            let ta = run_from(&a, state, steps, h);
-            let b = common::Fmu::new();
-            let tb = run_from(&b, state, steps, h);
-            assert!(ta == tb, "two instances restored from one state diverge");
-        }
-        other => panic!("fmi2DeSerializeFMUstate returned {other:?}"),
-    }
-    if !state.is_null() {
-        assert_eq!(unsafe { fmi2FreeFMUstate(a.c, &mut state) }, Status::Ok);
-    }
     drop(a);
     assert!(fmu_state::Handles::live() == 0, "state handles left behind");
 });

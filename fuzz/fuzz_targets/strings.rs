@@ -20,20 +20,15 @@
 
 use de_actuator::fmi2::exports::*;
 use de_actuator::fmi2::types::*;
-use de_actuator::log::LOG_CATEGORIES;
 use de_actuator::model_description;
 use de_actuator::variables::{by_vr, vr, BaseType, VARIABLES};
-use de_actuator_fuzz::{unescape, Reader, Recorder, FOREIGN_ENV_CALLS};
+use de_actuator_fuzz::{
+    categories_declared, check_log, check_refusal_message, cstring, identity_bytes, unescape,
+    Reader, Recorder,
+};
 use libfuzzer_sys::fuzz_target;
 use std::ffi::{CStr, CString};
 use std::ptr;
-
-fn cstring(mut b: Vec<u8>) -> CString {
-    if let Some(n) = b.iter().position(|&c| c == 0) {
-        b.truncate(n);
-    }
-    CString::new(b).expect("cut at the first NUL")
-}
 
 fn get_label(c: Fmi2Component) -> Vec<u8> {
     let mut p: Fmi2String = ptr::null();
@@ -45,34 +40,12 @@ fn get_label(c: Fmi2Component) -> Vec<u8> {
     unsafe { CStr::from_ptr(p) }.to_bytes().to_vec()
 }
 
-fn check_log(rec: &Recorder) {
-    let v = rec.violations();
-    assert!(v.is_empty(), "logger rules broken: {v:?}");
-    let f = FOREIGN_ENV_CALLS.lock().unwrap().clone();
-    assert!(f.is_empty(), "{f:?}");
-}
-
 fuzz_target!(|data: &[u8]| {
     let mut r = Reader::new(data);
     let flags = r.u8();
     let name = cstring(r.bytes(64));
     let guid_ok = model_description::guid().as_bytes().to_vec();
-    let guid_bytes = match (flags >> 1) & 3 {
-        0 => Some(guid_ok.clone()),
-        1 => {
-            let mut g = guid_ok.clone();
-            let at = r.u8() as usize % (g.len() + 1);
-            let b = r.u8();
-            if at == g.len() {
-                g.push(b);
-            } else {
-                g[at] = b;
-            }
-            Some(g)
-        }
-        2 => Some(r.bytes(64)),
-        _ => None,
-    };
+    let guid_bytes = identity_bytes(&mut r, (flags >> 1) & 3, &guid_ok);
     let guid = guid_bytes.map(cstring);
     let uri = cstring(r.bytes(96));
     let n_cats = r.u8() % 4;
@@ -167,29 +140,16 @@ fuzz_target!(|data: &[u8]| {
         .last()
         .cloned()
         .expect("a refused call is logged");
-    let text = unescape(&last.text);
-    assert!(
-        contains(&text, b"fmi2DoStep"),
-        "{:?}",
-        String::from_utf8_lossy(&last.text)
-    );
-    if std::str::from_utf8(&label).is_ok() {
-        assert!(
-            contains(&text, &label),
-            "label lost: {:?}",
-            String::from_utf8_lossy(&last.text)
-        );
-    }
+    check_refusal_message(&unescape(&last.text), &last.text, b"fmi2DoStep", &label);
 
     // Categories: accepted exactly when every one is declared.
     let ptrs: Vec<Fmi2String> = cats.iter().map(|s| s.as_ptr()).collect();
     let s = unsafe { fmi2SetDebugLogging(c, 1, ptrs.len(), ptrs.as_ptr()) };
-    let known = cats.iter().all(|s| {
-        LOG_CATEGORIES
-            .iter()
-            .any(|k| k.0.as_bytes() == s.as_bytes())
-    });
-    assert_eq!(s == Status::Ok, known, "fmi2SetDebugLogging {cats:?}");
+    assert_eq!(
+        s == Status::Ok,
+        categories_declared(&cats),
+        "fmi2SetDebugLogging {cats:?}"
+    );
 
     unsafe {
         assert_eq!(fmi2ExitInitializationMode(c), Status::Ok);
@@ -213,10 +173,6 @@ fuzz_target!(|data: &[u8]| {
     unsafe { fmi2FreeInstance(c) };
     check_log(&rec);
 });
-
-fn contains(hay: &[u8], needle: &[u8]) -> bool {
-    needle.is_empty() || hay.windows(needle.len()).any(|w| w == needle)
-}
 
 fn fmi2_resource_path(uri: &CString) -> Option<String> {
     de_actuator::fmi2::exports::resource_path(&uri.to_string_lossy())

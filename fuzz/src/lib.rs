@@ -29,7 +29,7 @@ use de_actuator::fmi2::types::*;
 use de_actuator::sim::{N_EVENT_INDICATORS, N_STATES};
 use de_actuator::variables::VARIABLES;
 use std::collections::BTreeSet;
-use std::ffi::{c_char, c_int, c_void, CStr};
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::sync::Mutex;
 
 /// Reads fuzz bytes as a stream of small decisions; past the end every read is 0.
@@ -900,6 +900,244 @@ pub unsafe extern "C" fn strict_logger3(
         category,
         text: msg,
     });
+}
+
+// ---- the string targets' helpers (`strings`, `fmi3_strings`) ----
+
+/// `b` as C reads it: cut at its first NUL byte.
+pub fn cstring(mut b: Vec<u8>) -> CString {
+    if let Some(n) = b.iter().position(|&c| c == 0) {
+        b.truncate(n);
+    }
+    CString::new(b).expect("cut at the first NUL")
+}
+
+/// Whether `needle` occurs in `hay` (an empty needle always does).
+pub fn contains(hay: &[u8], needle: &[u8]) -> bool {
+    needle.is_empty() || hay.windows(needle.len()).any(|w| w == needle)
+}
+
+/// The logger rules held for `rec`'s instance: no violation recorded, and no logger call with
+/// an environment that was not a live one.
+pub fn check_log(rec: &Recorder) {
+    let v = rec.violations();
+    assert!(v.is_empty(), "logger rules broken: {v:?}");
+    let f = FOREIGN_ENV_CALLS.lock().unwrap().clone();
+    assert!(f.is_empty(), "{f:?}");
+}
+
+/// The GUID or instantiationToken argument of an instantiation, by `how` (0-3): `ok` itself,
+/// `ok` with one byte changed or appended, arbitrary bytes, or NULL (None).
+pub fn identity_bytes(r: &mut Reader, how: u8, ok: &[u8]) -> Option<Vec<u8>> {
+    match how & 3 {
+        0 => Some(ok.to_vec()),
+        1 => {
+            let mut g = ok.to_vec();
+            let at = r.u8() as usize % (g.len() + 1);
+            let b = r.u8();
+            if at == g.len() {
+                g.push(b);
+            } else {
+                g[at] = b;
+            }
+            Some(g)
+        }
+        2 => Some(r.bytes(64)),
+        _ => None,
+    }
+}
+
+/// The value references of the plant's Real variables that `kind` selects (both faces share
+/// the plant's table and value references).
+pub fn real_vrs(kind: fn(&de_actuator::variables::Var) -> bool) -> Vec<u32> {
+    VARIABLES
+        .iter()
+        .filter(|v| matches!(v.kind, de_actuator::variables::Kind::Real { .. }) && kind(v))
+        .map(|v| v.vr)
+        .collect()
+}
+
+/// A refused call's message (`text`, unescaped) names the function and, where the label is
+/// UTF-8, carries the label (the instance's messages keep it); `raw` is the message as
+/// logged, for the assertion's text.
+pub fn check_refusal_message(text: &[u8], raw: &[u8], function: &[u8], label: &[u8]) {
+    assert!(
+        contains(text, function),
+        "{:?}",
+        String::from_utf8_lossy(raw)
+    );
+    if std::str::from_utf8(label).is_ok() {
+        assert!(
+            contains(text, label),
+            "label lost: {:?}",
+            String::from_utf8_lossy(raw)
+        );
+    }
+}
+
+/// Whether every category is one the FMU declares (SetDebugLogging accepts exactly those).
+pub fn categories_declared(cats: &[CString]) -> bool {
+    cats.iter().all(|s| {
+        de_actuator::log::LOG_CATEGORIES
+            .iter()
+            .any(|k| k.0.as_bytes() == s.as_bytes())
+    })
+}
+
+// ---- the restore-then-step frame of the FMU-state targets (`fmu_state`, `fmi3_fmu_state`) ----
+
+/// The FMU-state functions of one face, on one instance, as [`deserialize_then_run`] calls
+/// them. Every call but the deserialization under test must succeed.
+pub trait StateFace {
+    /// The face's FMU-state handle.
+    type State: Copy + PartialEq + std::fmt::Debug;
+    /// The null handle.
+    const NULL: Self::State;
+    /// Get(FMU)State into `s` (a new handle, or the one in `s`).
+    fn get_state(&self, s: &mut Self::State);
+    /// The bytes of state `s` (SerializedFMUstateSize, then SerializeFMUstate).
+    fn serialize(&self, s: Self::State) -> Vec<u8>;
+    /// DeSerializeFMUstate of `b` into `s`: true for OK, false for Error; any other status
+    /// breaks the oracle (panics).
+    fn deserialize(&self, b: &[u8], s: &mut Self::State) -> bool;
+    /// Free(FMU)State of `s`.
+    fn free_state(&self, s: &mut Self::State);
+    /// The instance's own state, serialized: what "unchanged" is compared by.
+    fn own_state(&self) -> Vec<u8> {
+        let mut s = Self::NULL;
+        self.get_state(&mut s);
+        let b = self.serialize(s);
+        self.free_state(&mut s);
+        b
+    }
+}
+
+// The handles go to the FMU, which checks them (an unknown one is refused, not dereferenced).
+#[allow(clippy::not_unsafe_ptr_arg_deref)]
+impl StateFace for common::Fmu {
+    type State = Fmi2FmuState;
+    const NULL: Fmi2FmuState = std::ptr::null_mut();
+    fn get_state(&self, s: &mut Fmi2FmuState) {
+        use de_actuator::fmi2::exports::fmi2GetFMUstate;
+        assert_eq!(unsafe { fmi2GetFMUstate(self.c, s) }, Status::Ok);
+    }
+    fn serialize(&self, s: Fmi2FmuState) -> Vec<u8> {
+        use de_actuator::fmi2::exports::{fmi2SerializeFMUstate, fmi2SerializedFMUstateSize};
+        let mut n = 0;
+        let st = unsafe { fmi2SerializedFMUstateSize(self.c, s, &mut n) };
+        assert_eq!(st, Status::Ok, "the size of an accepted state");
+        let mut b = vec![0u8; n];
+        let st = unsafe { fmi2SerializeFMUstate(self.c, s, b.as_mut_ptr() as *mut Fmi2Byte, n) };
+        assert_eq!(st, Status::Ok, "serializing after the size was given");
+        b
+    }
+    fn deserialize(&self, b: &[u8], s: &mut Fmi2FmuState) -> bool {
+        use de_actuator::fmi2::exports::fmi2DeSerializeFMUstate;
+        let st =
+            unsafe { fmi2DeSerializeFMUstate(self.c, b.as_ptr() as *const Fmi2Byte, b.len(), s) };
+        match st {
+            Status::Ok => true,
+            Status::Error => false,
+            other => panic!("fmi2DeSerializeFMUstate returned {other:?}"),
+        }
+    }
+    fn free_state(&self, s: &mut Fmi2FmuState) {
+        use de_actuator::fmi2::exports::fmi2FreeFMUstate;
+        assert_eq!(unsafe { fmi2FreeFMUstate(self.c, s) }, Status::Ok);
+    }
+}
+
+// The handles go to the FMU, which checks them (an unknown one is refused, not dereferenced).
+#[allow(clippy::not_unsafe_ptr_arg_deref)]
+impl StateFace for fmi3_call_model::Inst {
+    type State = de_actuator::fmi3::types::Fmi3FmuState;
+    const NULL: Self::State = std::ptr::null_mut();
+    fn get_state(&self, s: &mut Self::State) {
+        use de_actuator::fmi3::{exports::fmi3GetFMUState, types::Status as S3};
+        assert_eq!(unsafe { fmi3GetFMUState(self.c, s) }, S3::Ok);
+    }
+    fn serialize(&self, s: Self::State) -> Vec<u8> {
+        use de_actuator::fmi3::exports::{fmi3SerializeFMUState, fmi3SerializedFMUStateSize};
+        use de_actuator::fmi3::types::Status as S3;
+        let mut n = 0;
+        let st = unsafe { fmi3SerializedFMUStateSize(self.c, s, &mut n) };
+        assert_eq!(st, S3::Ok, "the size of an accepted state");
+        let mut b = vec![0u8; n];
+        let st = unsafe { fmi3SerializeFMUState(self.c, s, b.as_mut_ptr(), n) };
+        assert_eq!(st, S3::Ok, "serializing after the size was given");
+        b
+    }
+    fn deserialize(&self, b: &[u8], s: &mut Self::State) -> bool {
+        use de_actuator::fmi3::{exports::fmi3DeserializeFMUState, types::Status as S3};
+        match unsafe { fmi3DeserializeFMUState(self.c, b.as_ptr(), b.len(), s) } {
+            S3::Ok => true,
+            S3::Error => false,
+            other => panic!("fmi3DeserializeFMUState returned {other:?}"),
+        }
+    }
+    fn free_state(&self, s: &mut Self::State) {
+        use de_actuator::fmi3::{exports::fmi3FreeFMUState, types::Status as S3};
+        assert_eq!(unsafe { fmi3FreeFMUState(self.c, s) }, S3::Ok);
+    }
+}
+
+/// The oracle of a deserialization, shared by the FMU-state targets of both faces: `bytes`
+/// given to DeSerializeFMUstate of instance `a` (into a new handle, or with `overwrite` into
+/// an existing one). Refused: the handle is as it was, an overwritten one still holds its
+/// state. Accepted: the state re-serializes to bytes that deserialize to the same bytes
+/// again; `run` (set it, then step as a state the FMU could produce, returning a trace) gives
+/// the same trace in `a` and in a `second` instance. Either way `a`'s own state is
+/// byte-identical before and after the call, and no handle of the frame is left.
+pub fn deserialize_then_run<F: StateFace>(
+    a: &F,
+    bytes: &[u8],
+    overwrite: bool,
+    run: impl Fn(&F, F::State) -> Vec<u64>,
+    second: impl FnOnce() -> F,
+) {
+    let before = a.own_state();
+    let mut existing = F::NULL;
+    let existing_bytes = overwrite.then(|| {
+        a.get_state(&mut existing);
+        a.serialize(existing)
+    });
+    let mut state = existing;
+    let accepted = a.deserialize(bytes, &mut state);
+    assert_eq!(
+        a.own_state(),
+        before,
+        "DeserializeFMUstate changed the instance"
+    );
+    if accepted {
+        assert!(state != F::NULL);
+        // Round trip: what was accepted serializes to bytes that are accepted and reproduce
+        // themselves.
+        let b1 = a.serialize(state);
+        let mut again = F::NULL;
+        assert!(
+            a.deserialize(&b1, &mut again),
+            "re-serialized state refused"
+        );
+        assert_eq!(a.serialize(again), b1, "re-serialized state differs");
+        a.free_state(&mut again);
+        // Stepping like a state the FMU could produce, twice: in this instance and another.
+        let ta = run(a, state);
+        let b = second();
+        let tb = run(&b, state);
+        assert!(ta == tb, "two instances restored from one state diverge");
+    } else {
+        assert_eq!(state, existing, "a refused state changed the handle");
+        if let Some(b) = &existing_bytes {
+            assert_eq!(
+                &a.serialize(state),
+                b,
+                "a refused state overwrote the existing one"
+            );
+        }
+    }
+    if state != F::NULL {
+        a.free_state(&mut state);
+    }
 }
 
 #[cfg(test)]
