@@ -423,6 +423,31 @@ mod tests {
         assert!(t_sum > 2.9);
     }
 
+    /// A reference period below 1 us is refused at initialization, as the plant refuses it
+    /// (fuzz finding controller_state/value_nan_after_steps: 2.9e-315 s gave F_ref = NaN).
+    #[test]
+    fn reference_period_below_a_microsecond_is_refused() {
+        for (period, ok) in [(2.90116612e-315, false), (9.99e-7, false), (1e-6, true)] {
+            let mut m = ControllerModel::new();
+            m.set(
+                &[vr::REFERENCE_PERIOD],
+                |_| Value::Real(period),
+                BaseType::Real,
+                Phase::Configuring,
+            )
+            .unwrap();
+            let r = m.exit_initialization();
+            assert_eq!(r.is_ok(), ok, "{period:e}");
+            if let Err(e) = r {
+                assert!(
+                    e.to_string()
+                        .contains("violates reference.period >= the shortest period"),
+                    "{e}"
+                );
+            }
+        }
+    }
+
     /// The observer design errors and the domain checks name the parameter.
     #[test]
     fn bad_parameters_are_named() {

@@ -185,6 +185,39 @@ mod tests {
     use super::*;
     use crate::engine::values::Values;
 
+    /// The reference period's rule, of both models: 1 us and more pass; less, NaN and the
+    /// subnormal periods fuzzing found are refused, naming the period and the bound.
+    #[test]
+    fn reference_period_below_a_microsecond_is_refused() {
+        for ok in [MIN_PERIOD, 6.0, 1e9] {
+            assert!(check_reference_period(ok).is_ok(), "{ok}");
+        }
+        for bad in [
+            9.99e-7,
+            1e-300,
+            5.4e-312,
+            2.90116612e-315,
+            0.0,
+            -1.0,
+            f64::NAN,
+        ] {
+            let e = check_reference_period(bad)
+                .expect_err("refused")
+                .to_string();
+            assert!(
+                e.starts_with("reference.period = ")
+                    && e.ends_with("violates reference.period >= the shortest period = 0.000001"),
+                "{bad:e}: {e}"
+            );
+        }
+        let mut cfg = Values::start().config();
+        cfg.control.reference_period = 5.4e-312;
+        assert!(validate(&cfg)
+            .expect_err("the plant refuses it")
+            .to_string()
+            .contains("reference.period >= the shortest period"));
+    }
+
     /// Yeoh constants that overflow the elastic force at rest (eq 9) are refused with the
     /// numbers the force is made of, worded as the message always was.
     #[test]
