@@ -17,7 +17,7 @@
 //! (to rounding) or end the run inside it (terminateSimulation, lastSuccessfulTime in the
 //! step, the next step refused); Model Exchange explicit Euler steps (states, derivatives,
 //! time, fmi3CompletedIntegratorStep, event iteration when asked) return fmi3OK or fmi3Discard
-//! (derivatives beyond the mechanism); the plant's outputs stay finite, |delta| < d, the
+//! (derivatives beyond the mechanism); every output stays finite, |delta| < d, the
 //! parameters as they were; and a second instance restored from the same state runs
 //! bit-identically. No handle is left behind.
 #![no_main]
@@ -34,17 +34,6 @@ use de_actuator_fuzz::fmi3_call_model::Inst;
 use de_actuator_fuzz::{deserialize_then_run, real_vrs, reseal_for};
 use libfuzzer_sys::fuzz_target;
 
-/// Outputs fed by the controller's held samples and observer estimates: not checked after a
-/// step, as in `fmu_state` (docs/fuzzing.md, the open finding on controller internals).
-const CONTROLLER_INTERNALS: [u32; 6] = [
-    vr::DELTA_MEAS,
-    vr::F_INT_MEAS,
-    vr::EST_DELTA,
-    vr::EST_DELTA_DOT,
-    vr::EST_F_DIST,
-    vr::EST_F_INT,
-];
-
 fn get(c: Fmi3Instance, vrs: &[u32]) -> (Status, Vec<f64>) {
     let mut out = vec![f64::NAN; vrs.len()];
     let s = unsafe { fmi3GetFloat64(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), vrs.len()) };
@@ -57,7 +46,7 @@ fn time(c: Fmi3Instance) -> Option<f64> {
     (s == Status::Ok).then_some(t[0])
 }
 
-/// The checks after each step: the plant's outputs finite, |delta| < d, parameters unchanged.
+/// The checks after each step: every output finite, |delta| < d, parameters unchanged.
 fn check_outputs(
     c: Fmi3Instance,
     outputs: &[u32],
@@ -67,10 +56,10 @@ fn check_outputs(
 ) -> Vec<f64> {
     let (gs, y) = get(c, outputs);
     assert_eq!(gs, Status::Ok, "outputs after a step");
+    // Every output, the controller's held samples and estimates included (est.*, delta_meas,
+    // F_int_meas): a restored state's controller internals are checked by content
+    // (finding 3), as in `fmu_state`.
     for (v, x) in outputs.iter().zip(&y) {
-        if CONTROLLER_INTERNALS.contains(v) {
-            continue;
-        }
         assert!(x.is_finite(), "output vr {v} = {x} after a step");
     }
     if let Some(d) = d {
