@@ -231,9 +231,9 @@ pub struct Inst {
     /// None before the run (a new instance, Reset, initialization); after
     /// ExitInitializationMode the first sample or tick after the start ([`first_event`]);
     /// then as each event update gives it (None once an update ends the run); and as a
-    /// restored FMU state holds it. Nothing else moves it: values, states and the time set by the importer
-    /// leave the clocks where they are, and an operation on one instance never changes the
-    /// other's.
+    /// restored FMU state holds it. Nothing else moves it: values, states and the time set
+    /// by the importer leave the clocks where they are, and an operation on one instance
+    /// never changes the other's.
     next_event: Option<f64>,
     /// A DEController instance.
     ctl: bool,
