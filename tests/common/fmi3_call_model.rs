@@ -213,8 +213,9 @@ pub struct Mark {
     /// Model Exchange: the next time event, tracked across every operation. None before the
     /// run and once an event update ends it or defines none; after
     /// fmi3ExitInitializationMode the first sample or tick after the start ([`first_event`]);
-    /// then as each fmi3UpdateDiscreteStates gives it. An FMU state restores it with the rest of the mark;
-    /// nothing else moves it (values, states and the time leave the clocks where they are).
+    /// then as each fmi3UpdateDiscreteStates gives it. An FMU state restores it with the rest
+    /// of the mark; nothing else moves it (values, states and the time leave the clocks where
+    /// they are).
     pub next_event: Option<f64>,
 }
 
