@@ -1214,6 +1214,9 @@ mod tests {
             ),
             (true, O::SetTimeTo(9e-4)),
             (true, O::SetTimeTo(0.0)),
+            // Past the first sample: written as the value itself.
+            (true, O::SetTimeTo(1.5e-3)),
+            (true, O::SetTimeTo(2.5e-3)),
             (true, O::SetStatesTo(vec![0.001; N_STATES], A::Some)),
             (true, O::SetStatesTo(vec![-2.0; 3], A::Some)),
             (false, O::GetArray(3, N_STATES)),
