@@ -21,7 +21,7 @@
 use super::variables::{self as cvars, VARIABLES};
 use crate::control::sensors::SensorParams;
 use crate::control::{ControlConfig, ControlLoop};
-use crate::engine::config::{MAX_PERIOD, MIN_PERIOD};
+use crate::engine::config::{check_reference_period, MAX_PERIOD, MIN_PERIOD};
 use crate::engine::error::{ConfigError, CoreError, StepError, ValueError};
 use crate::engine::table::{check_step, table_model, Table};
 use crate::engine::values::{control_config, Value, Values};
@@ -153,7 +153,9 @@ impl ControllerModel {
                 unit: " s",
             });
         }
-        Ok(())
+        // The plant's rule: a period time cannot resolve makes F_ref NaN (fuzz finding
+        // controller_state/value_nan_after_steps: reference.period = 2.9e-315 s).
+        check_reference_period(cfg.reference_period)
     }
 
     pub fn enter_initialization(&mut self) {
@@ -424,6 +426,31 @@ mod tests {
             t_sum += 1e-3;
         }
         assert!(t_sum > 2.9);
+    }
+
+    /// A reference period below 1 us is refused at initialization, as the plant refuses it
+    /// (fuzz finding controller_state/value_nan_after_steps: 2.9e-315 s gave F_ref = NaN).
+    #[test]
+    fn reference_period_below_a_microsecond_is_refused() {
+        for (period, ok) in [(2.90116612e-315, false), (9.99e-7, false), (1e-6, true)] {
+            let mut m = ControllerModel::new();
+            m.set(
+                &[vr::REFERENCE_PERIOD],
+                |_| Value::Real(period),
+                BaseType::Real,
+                Phase::Configuring,
+            )
+            .unwrap();
+            let r = m.exit_initialization();
+            assert_eq!(r.is_ok(), ok, "{period:e}");
+            if let Err(e) = r {
+                assert!(
+                    e.to_string()
+                        .contains("violates reference.period >= the shortest period"),
+                    "{e}"
+                );
+            }
+        }
     }
 
     /// The observer design errors and the domain checks name the parameter.
