@@ -55,11 +55,20 @@ pub fn cpu(data: &[u8]) -> Result<(&'static str, u32, u32), String> {
         .endian()
         .map_err(|e| format!("not a 64-bit Mach-O file: {e}"))?;
     let (cputype, sub) = (header.cputype(endian), header.cpusubtype(endian));
-    let name = match cputype {
-        macho::CPU_TYPE_ARM64 => "arm64",
-        macho::CPU_TYPE_X86_64 => "x86_64",
+    let (name, all) = match cputype {
+        macho::CPU_TYPE_ARM64 => ("arm64", macho::CPU_SUBTYPE_ARM64_ALL),
+        macho::CPU_TYPE_X86_64 => ("x86_64", macho::CPU_SUBTYPE_X86_64_ALL),
         t => return Err(format!("cputype {t:#x} is neither arm64 nor x86_64")),
     };
+    // The capability bits (the high byte: CPU_SUBTYPE_LIB64, arm64e's pointer-auth ABI
+    // version) aside, the subtype must be the plain one: an arm64e slice, say, would be
+    // packaged as arm64 and not load in an arm64 process.
+    if sub & !macho::CPU_SUBTYPE_MASK != all {
+        return Err(format!(
+            "the {name} file's cpusubtype is {sub:#x}, not {name}'s generic subtype {all:#x} (CPU_SUBTYPE_{}_ALL)",
+            name.to_uppercase()
+        ));
+    }
     Ok((name, cputype, sub))
 }
 
@@ -369,6 +378,14 @@ pub fn verify_signature(
     text: Option<(u64, u64)>,
 ) -> Result<(usize, String), String> {
     let blob = range(data, off, size).ok_or("the code signature lies outside the file")?;
+    // The signature is the last thing in the file: bytes after it would be signed by nothing.
+    if off as usize + size as usize != data.len() {
+        return Err(format!(
+            "the code signature ends at {}, not at the end of the file ({})",
+            off as usize + size as usize,
+            data.len()
+        ));
+    }
     if !off.is_multiple_of(16) {
         return Err(format!(
             "the code signature at {off} is not 16-byte aligned"
@@ -419,6 +436,13 @@ pub fn verify_signature(
         let mut limit = u64::from(be32(cd, 32)?);
         let field = |at: usize| cd.get(at).copied().ok_or("the CodeDirectory is truncated");
         let (hash_size, hash_type, page_log) = (field(36)? as usize, field(37)?, field(39)?);
+        // A scatter list would hash only the pages it names: the check hashes every page.
+        if version >= 0x20100 && be32(cd, 44)? != 0 {
+            return Err(format!(
+                "the CodeDirectory has a scatter list (scatterOffset {}): every page must be hashed",
+                be32(cd, 44)?
+            ));
+        }
         if version >= 0x20300 {
             let hi = u64::from(be32(cd, 56)?) << 32 | u64::from(be32(cd, 60)?);
             if hi != 0 {
@@ -444,12 +468,17 @@ pub fn verify_signature(
                 "the signature covers {limit} bytes, but it starts at {off}: the file's code is not all signed"
             ));
         }
-        let page = if page_log == 0 {
-            limit as usize
-        } else {
-            1usize << page_log
+        // 0: one page for the whole code; 12 and 14: x86_64's 4 kB and arm64's 16 kB pages.
+        let page = match page_log {
+            0 => limit as usize,
+            12 | 14 => 1usize << page_log,
+            p => {
+                return Err(format!(
+                    "the CodeDirectory's page size is 2^{p}, not 2^12, 2^14 or one page (0)"
+                ))
+            }
         };
-        let pages = (limit as usize).div_ceil(page);
+        let pages = (limit as usize).div_ceil(page.max(1));
         if slots != pages {
             return Err(format!(
                 "the CodeDirectory has {slots} page hashes for {pages} pages"
@@ -656,6 +685,57 @@ mod tests {
         assert!(check_dylib(&bad, EXPORTS, LINKER_EXPORTS, NAME).is_err());
     }
 
+    /// The file offset of the arm64 fixture's CodeDirectory.
+    fn code_directory() -> usize {
+        find(ARM64, &CSMAGIC_CODEDIRECTORY.to_be_bytes())
+    }
+
+    #[test]
+    fn only_the_page_sizes_of_the_format_are_accepted() {
+        let cd = code_directory();
+        assert_eq!(ARM64[cd + 39], 14);
+        // 64 and 200 would overflow `1 << page_log` (a panic in debug builds).
+        for p in [64u8, 200, 13, 1] {
+            let mut bad = ARM64.to_vec();
+            bad[cd + 39] = p;
+            let e = check_dylib(&bad, EXPORTS, LINKER_EXPORTS, NAME).unwrap_err();
+            assert!(e.contains(&format!("page size is 2^{p},")), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_signature_must_end_the_file_and_hash_every_page() {
+        // A byte after the signature, which nothing signs.
+        let mut bad = ARM64.to_vec();
+        bad.push(0);
+        let e = check_dylib(&bad, EXPORTS, LINKER_EXPORTS, NAME).unwrap_err();
+        assert!(e.contains("not at the end of the file (49681)"), "{e}");
+        // A scatter list (version 0x20400 has the field at 44).
+        let cd = code_directory();
+        assert_eq!(ARM64[cd + 44..cd + 48], [0; 4]);
+        let mut bad = ARM64.to_vec();
+        bad[cd + 47] = 0x40;
+        let e = check_dylib(&bad, EXPORTS, LINKER_EXPORTS, NAME).unwrap_err();
+        assert!(e.contains("scatter list (scatterOffset 64)"), "{e}");
+    }
+
+    #[test]
+    fn only_the_generic_cpu_subtypes_are_accepted() {
+        // arm64e (2), with and without its pointer-authentication ABI bits, and x86_64h (8).
+        for (file, sub) in [(ARM64, 2u32), (ARM64, 0x8000_0002), (X86_64, 8)] {
+            let mut bad = file.to_vec();
+            bad[8..12].copy_from_slice(&sub.to_le_bytes());
+            let e = cpu(&bad).unwrap_err();
+            assert!(e.contains(&format!("cpusubtype is {sub:#x}")), "{e}");
+            assert!(universal(&[&bad]).is_err());
+            assert!(check_dylib(&bad, EXPORTS, LINKER_EXPORTS, NAME).is_err());
+        }
+        // The capability bits alone (CPU_SUBTYPE_LIB64) are allowed.
+        let mut lib64 = X86_64.to_vec();
+        lib64[8..12].copy_from_slice(&(3u32 | 0x8000_0000).to_le_bytes());
+        assert_eq!(cpu(&lib64).unwrap().0, "x86_64");
+    }
+
     #[test]
     fn an_unsigned_arm64_dylib_is_refused() {
         // LC_CODE_SIGNATURE renamed to a command the check does not know (LC_NOTE's number).
@@ -736,6 +816,8 @@ mod tests {
         assert_eq!(arches.len(), 2);
         assert_eq!(arches[0].cputype(), macho::CPU_TYPE_X86_64);
         assert_eq!(arches[1].cputype(), macho::CPU_TYPE_ARM64);
+        assert_eq!(arches[0].cpusubtype(), macho::CPU_SUBTYPE_X86_64_ALL);
+        assert_eq!(arches[1].cpusubtype(), macho::CPU_SUBTYPE_ARM64_ALL);
         assert_eq!(arches[0].offset(), 1 << 14);
         assert_eq!(
             u64::from(arches[1].offset()),
