@@ -58,15 +58,41 @@ for f in "$b"/*; do
       && diff -r ua ub) >&2 || true
   fi
 done
+# Every platform's library is in the second build's FMUs (a route that wrote nothing would
+# otherwise compare equal to a reference that lacks it too).
+declare -A want=(
+  [DEActuator.fmu]="binaries/linux64/DEActuator.so binaries/win64/DEActuator.dll binaries/darwin64/DEActuator.dylib"
+  [DEController.fmu]="binaries/linux64/DEController.so binaries/win64/DEController.dll binaries/darwin64/DEController.dylib"
+  [DEActuator-fmi3.fmu]="binaries/x86_64-linux/DEActuator.so binaries/x86_64-windows/DEActuator.dll binaries/aarch64-darwin/DEActuator.dylib binaries/x86_64-darwin/DEActuator.dylib"
+)
+for name in "${!want[@]}"; do
+  # The listing into a variable first: `unzip -l | grep -q` would stop reading early, and
+  # unzip's SIGPIPE would fail the pipeline under pipefail.
+  members="$(unzip -Z1 "$b/$name" 2>/dev/null || true)"
+  for m in ${want[$name]}; do
+    if ! grep -qxF "$m" <<<"$members"; then
+      status=1
+      echo "NOT complete: $name has no $m" >&2
+    fi
+  done
+done
+# The paths of the build machine: the clone's folder (under $root), this checkout, the shared
+# tools folder (zig and its caches) and the home folder (cargo's registry); an empty or `/`
+# one would match every file, so it is left out.
+paths=()
+shown=()
+for p in "$work/build-b" "$root" "$CARGO_FMU_TOOLS_DIR" "${HOME:-}"; do
+  if [ -n "$p" ] && [ "$p" != / ]; then paths+=(-e "$p") && shown+=("$p"); fi
+done
 for f in "$b"/*.fmu; do
-  # The libraries of every platform folder: no path of the build (the clone's folder) in them.
+  # The libraries of every platform folder: no path of the build machine in them.
   for lib in $(unzip -Z1 "$f" | grep '^binaries/.*[^/]$'); do
     # grep -c reads all its input (grep -q would stop early, and unzip's SIGPIPE would fail the
     # pipeline under pipefail).
-    hits="$(unzip -p "$f" "$lib" | grep -caF "$work/build-b" || true)"
+    hits="$(unzip -p "$f" "$lib" | grep -caF "${paths[@]}" || true)"
     if [ "${hits:-0}" != 0 ]; then
       status=1
-      echo "NOT reproducible: $(basename "$f"):$lib names the build's folder $work/build-b" >&2
+      echo "NOT reproducible: $(basename "$f"):$lib names a path of the build machine (one of ${shown[*]})" >&2
     fi
   done
 done
