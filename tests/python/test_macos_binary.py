@@ -53,15 +53,24 @@ def header_functions():
     return names
 
 
+# cputype -> (arch, the generic cpusubtype: CPU_SUBTYPE_X86_64_ALL, CPU_SUBTYPE_ARM64_ALL).
+FAT_CPUS = {0x01000007: ("x86_64", 3), 0x0100000C: ("arm64", 0)}
+
+
 def fat_slices(data):
-    """The slices of a universal file, read from its big-endian fat header: {arch: bytes}."""
+    """The slices of a universal file, read from its big-endian fat header: {arch: bytes}.
+    Exactly one x86_64 and one arm64 slice, each of its CPU's generic subtype (not arm64e)."""
     magic, n = struct.unpack_from(">II", data, 0)
     assert magic == 0xCAFEBABE, hex(magic)
+    assert n == 2, f"{n} slices, not 2 (x86_64 and arm64)"
     out = {}
     for i in range(n):
-        cputype, _, offset, size, align = struct.unpack_from(">iiIII", data, 8 + 20 * i)
+        cputype, sub, offset, size, align = struct.unpack_from(">IIIII", data, 8 + 20 * i)
         assert align == 14 and offset % (1 << 14) == 0, (cputype, offset, align)
-        out[{0x01000007: "x86_64", 0x0100000C: "arm64"}[cputype]] = data[offset:offset + size]
+        arch, generic = FAT_CPUS[cputype]
+        assert sub & 0x00FFFFFF == generic, f"{arch} slice: cpusubtype {sub:#x}, not {generic}"
+        assert arch not in out, f"two {arch} slices"
+        out[arch] = data[offset:offset + size]
     return out
 
 
