@@ -170,6 +170,9 @@ pub fn build(
         // The zig wrappers are cargo-zigbuild's own, for these targets.
         .env_remove("CC_aarch64_apple_darwin")
         .env_remove("CC_x86_64_apple_darwin")
+        // cargo-zigbuild reads SDKROOT (a macOS SDK to link against instead of zig's stubs): a
+        // caller's would change the bytes.
+        .env_remove("SDKROOT")
         .status()
         .map_err(|e| format!("cannot run {CARGO} zigbuild: {e}"))?;
     if !status.success() {

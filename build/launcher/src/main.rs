@@ -56,20 +56,7 @@ fn run() -> Result<ExitCode, String> {
     };
     let packaging = opts.merge.is_empty() && !opts.print_variable_table;
     if packaging {
-        if !platforms.iter().any(|p| p == host) {
-            return Err(format!(
-                "--platform {}: the host's folder {host} must be among them (the packager loads that library for the reference result)",
-                platforms.join(",")
-            ));
-        }
-        if let Some(p) = platforms
-            .iter()
-            .find(|p| *p != host && !(host == "linux64" && (*p == "win64" || *p == "darwin64")))
-        {
-            return Err(format!(
-                "--platform {p}: it cannot be built on this machine ({host}); build it natively and merge (`cargo fmu --merge`, docs/platforms.md)"
-            ));
-        }
+        check_platforms(host, &platforms, opts.profiling)?;
         eprintln!("cargo fmu: building {}", route.describe());
     }
     let status = route
@@ -118,11 +105,12 @@ fn run() -> Result<ExitCode, String> {
         });
         (dll, thin)
     });
+    let (dll, thin) = both(dll.transpose(), thin.transpose())?;
     if let Some(dll) = dll {
-        packager.env("DEACTUATOR_FMU_WIN64_LIB", dll?);
+        packager.env("DEACTUATOR_FMU_WIN64_LIB", dll);
     }
     if let Some(thin) = thin {
-        for t in thin? {
+        for t in thin {
             packager.env(darwin_env(t.fmi3_folder, "LIB"), t.plant);
             packager.env(darwin_env(t.fmi3_folder, "CONTROLLER"), t.controller);
         }
@@ -144,6 +132,46 @@ fn run() -> Result<ExitCode, String> {
     })
 }
 
+/// Checks the `--platform` list `platforms` of a packaging build on the host folder `host`.
+fn check_platforms(host: &str, platforms: &[String], profiling: bool) -> Result<(), String> {
+    if !platforms.iter().any(|p| p == host) {
+        return Err(format!(
+            "--platform {}: the host's folder {host} must be among them (the packager loads that library for the reference result)",
+            platforms.join(",")
+        ));
+    }
+    if let Some(p) = platforms
+        .iter()
+        .find(|p| *p != host && !(host == "linux64" && (*p == "win64" || *p == "darwin64")))
+    {
+        return Err(format!(
+            "--platform {p}: it cannot be built on this machine ({host}); build it natively and merge (`cargo fmu --merge`, docs/platforms.md)"
+        ));
+    }
+    if profiling && host != "darwin64" && platforms.iter().any(|p| p == "darwin64") {
+        return Err(
+            "--profiling --platform darwin64: the darwin64 route cannot build a profiling library (its linker would keep the debug map, which names the build machine's object files, and nothing here can run or profile it); profile with `cargo fmu --profiling` alone, or on a Mac"
+                .into(),
+        );
+    }
+    Ok(())
+}
+
+/// The results of the two cross routes, which build side by side: both errors when both
+/// failed, not only the first.
+fn both<A, B>(
+    win64: Result<Option<A>, String>,
+    darwin64: Result<Option<B>, String>,
+) -> Result<(Option<A>, Option<B>), String> {
+    match (win64, darwin64) {
+        (Ok(a), Ok(b)) => Ok((a, b)),
+        (Err(e), Ok(_)) | (Ok(_), Err(e)) => Err(e),
+        (Err(a), Err(b)) => Err(format!(
+            "both cross routes failed: win64: {a}; darwin64: {b}"
+        )),
+    }
+}
+
 /// The variable that passes a thin macOS library to the packager: `role` `LIB` (the plant's)
 /// or `CONTROLLER`, for the FMI 3.0 folder `folder` (`DEACTUATOR_FMU_DARWIN64_AARCH64_LIB`, ...).
 fn darwin_env(folder: &str, role: &str) -> String {
@@ -158,5 +186,49 @@ fn main() -> ExitCode {
             eprintln!("cargo fmu: error: {e}");
             ExitCode::from(2)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn list(p: &[&str]) -> Vec<String> {
+        p.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn profiling_refuses_darwin64_and_keeps_the_other_rules() {
+        let all = list(&["linux64", "win64", "darwin64"]);
+        check_platforms("linux64", &all, false).unwrap();
+        check_platforms("linux64", &list(&["linux64", "win64"]), true).unwrap();
+        let e = check_platforms("linux64", &all, true).unwrap_err();
+        assert!(e.contains("--profiling --platform darwin64"), "{e}");
+        let e = check_platforms("linux64", &list(&["win64"]), false).unwrap_err();
+        assert!(e.contains("must be among them"), "{e}");
+        let e = check_platforms("win64", &list(&["win64", "darwin64"]), false).unwrap_err();
+        assert!(e.contains("--platform darwin64: it cannot be built"), "{e}");
+        // A Mac profiles its own library.
+        check_platforms("darwin64", &list(&["darwin64"]), true).unwrap();
+    }
+
+    #[test]
+    fn both_route_errors_are_shown() {
+        let ok: Result<Option<u8>, String> = Ok(Some(1));
+        assert_eq!(both(ok.clone(), Ok(None::<u8>)), Ok((Some(1), None)));
+        assert_eq!(
+            both(Err::<Option<u8>, _>("w".into()), Ok(Some(2u8))),
+            Err("w".into())
+        );
+        assert_eq!(both(ok, Err::<Option<u8>, _>("d".into())), Err("d".into()));
+        let e = both(
+            Err::<Option<u8>, _>("no mingw".into()),
+            Err::<Option<u8>, _>("no zig".into()),
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("win64: no mingw") && e.contains("darwin64: no zig"),
+            "{e}"
+        );
     }
 }
