@@ -210,7 +210,8 @@ mod tests {
     use std::process::Command;
 
     /// Runs the wrapper of x86_64 with a stand-in for zig's cc that logs its arguments, one
-    /// line per run, and returns the lines.
+    /// line per run, each argument in brackets (so that one with a space stays one), and
+    /// returns the lines.
     fn links(dir: &Path, args: &[&str], strip: &str) -> Vec<String> {
         use std::os::unix::fs::PermissionsExt;
         let log = dir.join("log");
@@ -218,7 +219,10 @@ mod tests {
         let cc = dir.join("cc");
         std::fs::write(
             &cc,
-            format!("#!/bin/sh\necho \"$*\" >> '{}'\n", log.display()),
+            format!(
+                "#!/bin/sh\n{{ printf '[%s]' \"$@\"; echo; }} >> '{}'\n",
+                log.display()
+            ),
         )
         .unwrap();
         let wrapper = dir.join("linker");
@@ -250,18 +254,19 @@ mod tests {
             &["-arch", "x86_64", "a b.o", "-o", out, "-lSystem"],
             "1",
         );
+        // "a b.o" stays one argument in both links.
         assert_eq!(
             lines,
             [
-                "-arch x86_64 a b.o -o /t/deps/DEController.dylib -lSystem -Wl,-x -Wl,-S -Wl,-install_name,@rpath/DEController.dylib",
-                "-arch x86_64 a b.o -o /t/deps/libde_actuator.dylib -lSystem -Wl,-x -Wl,-S -Wl,-install_name,@rpath/DEActuator.dylib",
+                "[-arch][x86_64][a b.o][-o][/t/deps/DEController.dylib][-lSystem][-Wl,-x][-Wl,-S][-Wl,-install_name,@rpath/DEController.dylib]",
+                "[-arch][x86_64][a b.o][-o][/t/deps/libde_actuator.dylib][-lSystem][-Wl,-x][-Wl,-S][-Wl,-install_name,@rpath/DEActuator.dylib]",
             ]
         );
         // Without the profile's strip, the symbols stay; any other link passes through as it is.
         let lines = links(&dir, &["x.o", "-o", out], "0");
         assert!(lines.iter().all(|l| !l.contains("-Wl,-x")), "{lines:?}");
-        let lines = links(&dir, &["x.o", "-o", "/t/deps/build_script"], "1");
-        assert_eq!(lines, ["x.o -o /t/deps/build_script"]);
+        let lines = links(&dir, &["x .o", "-o", "/t/deps/build_script"], "1");
+        assert_eq!(lines, ["[x .o][-o][/t/deps/build_script]"]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
