@@ -61,15 +61,16 @@ fn apt_get(route: &str, packages: &[&str], args: &[&str]) -> Result<bool, String
     Ok(cmd.status().map(|s| s.success()).unwrap_or(false))
 }
 
-/// Checks that this is a Debian-like x86-64 Linux machine, installs the missing `packages`
-/// of the route `route` (the Rust ones and its own), and checks the toolchain and `tools`.
-/// `elsewhere` says where else the route's folder can be built.
-pub fn install(
-    route: &str,
-    packages: &[&str],
-    tools: &[&str],
-    elsewhere: &str,
-) -> Result<(), String> {
+/// The Debian packages of a route whose own are `extra`: [`RUST_PACKAGES`], then `extra`.
+pub fn packages<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    RUST_PACKAGES.iter().chain(extra).copied().collect()
+}
+
+/// Checks that this is a Debian-like x86-64 Linux machine, installs the missing packages of
+/// the route `route` ([`RUST_PACKAGES`] and its own, `extra`), and checks the toolchain and
+/// `tools`. `elsewhere` says where else the route's folder can be built.
+pub fn install(route: &str, extra: &[&str], tools: &[&str], elsewhere: &str) -> Result<(), String> {
+    let packages = &packages(extra)[..];
     // The routes build side by side: one apt at a time (the second then finds its packages).
     static APT: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _one_at_a_time = APT.lock().unwrap_or_else(|e| e.into_inner());
@@ -176,4 +177,21 @@ pub fn wrapper(
     std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))
         .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn every_route_installs_the_rust_packages_and_its_own() {
+        assert_eq!(
+            super::packages(&["gcc-mingw-w64-x86-64"]),
+            [
+                "rustc-web",
+                "cargo-web",
+                "rust-web-src",
+                "gcc-mingw-w64-x86-64"
+            ]
+        );
+        assert_eq!(super::packages(&[]), super::RUST_PACKAGES);
+    }
 }

@@ -106,7 +106,7 @@ pub fn build(
 ) -> Result<Vec<Thin>, String> {
     crate::debian::install(
         "darwin64",
-        crate::debian::RUST_PACKAGES,
+        &[],
         &[],
         "on macOS, `cargo fmu` builds binaries/darwin64 natively; build it there and merge (`cargo fmu --merge`, docs/platforms.md)",
     )?;

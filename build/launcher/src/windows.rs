@@ -30,14 +30,10 @@ use std::path::{Path, PathBuf};
 /// The Rust target of the route.
 pub const TARGET: &str = "x86_64-pc-windows-gnu";
 
-/// The Debian packages of the route: Debian's Rust with its std source (`debian`) and
-/// `gcc-mingw-w64-x86-64` (the linker and the Windows import libraries).
-pub const PACKAGES: &[&str] = &[
-    "rustc-web",
-    "cargo-web",
-    "rust-web-src",
-    "gcc-mingw-w64-x86-64",
-];
+/// The Debian packages of the route beside Debian's Rust with its std source
+/// (`debian::RUST_PACKAGES`, which `debian::install` adds): `gcc-mingw-w64-x86-64` (the
+/// linker and the Windows import libraries).
+pub const PACKAGES: &[&str] = &["gcc-mingw-w64-x86-64"];
 
 /// The linker of the route.
 const LINKER: &str = "/usr/bin/x86_64-w64-mingw32-gcc";
