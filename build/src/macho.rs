@@ -263,14 +263,11 @@ pub fn check_dylib(
         .iter()
         .map(|e| String::from_utf8_lossy(e.name()).into_owned())
         .collect();
-    for (what, got) in [("export trie", &from_trie), ("symbol table", &from_symtab)] {
-        let missing: Vec<&String> = want.difference(got).collect();
-        let extra: Vec<&String> = got.difference(&want).collect();
-        if !missing.is_empty() || !extra.is_empty() {
-            return Err(format!(
-                "the dylib's {what} differs from the FMI functions of the interface: missing {missing:?}, not FMI {extra:?}"
-            ));
-        }
+    for (what, got) in [
+        ("dylib's export trie", &from_trie),
+        ("dylib's symbol table", &from_symtab),
+    ] {
+        crate::exports::compare(what, got, &want)?;
     }
     let signature = match signature {
         Some((off, size)) => Some(verify_signature(data, off, size, text)?),

@@ -149,9 +149,7 @@ fn run() -> Result<Option<PathBuf>, String> {
         Some(p) => {
             let p = PathBuf::from(p);
             let dll = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-            let names: Vec<&str> = exports::required()
-                .chain(de_actuator_driver::fmi3::FUNCTIONS.iter().copied())
-                .collect();
+            let names = exports::all();
             let s = pe::check_dll(&dll, &names).map_err(|e| format!("{}: {e}", p.display()))?;
             eprintln!(
                 "cargo fmu: win64 DLL: {} bytes, exports the {} FMI functions, imports {}",
@@ -275,9 +273,7 @@ fn darwin64() -> Result<Option<Darwin>, String> {
     if given != 2 * DARWIN_SLICES.len() {
         return Err("the darwin64 route passed only some of its libraries".into());
     }
-    let names: Vec<&str> = exports::required()
-        .chain(de_actuator_driver::fmi3::FUNCTIONS.iter().copied())
-        .collect();
+    let names = exports::all();
     let mut thin = vec![];
     let mut controllers = vec![];
     for (folder, arch, cpu) in DARWIN_SLICES {

@@ -59,13 +59,7 @@ pub fn check_dll(data: &[u8], expected: &[&str]) -> Result<Summary, String> {
         .map(|e| String::from_utf8_lossy(e.name()).into_owned())
         .collect();
     let want: BTreeSet<String> = expected.iter().map(|s| s.to_string()).collect();
-    let missing: Vec<&String> = want.difference(&exported).collect();
-    let extra: Vec<&String> = exported.difference(&want).collect();
-    if !missing.is_empty() || !extra.is_empty() {
-        return Err(format!(
-            "the DLL's export table differs from the FMI functions of the interface: missing {missing:?}, not FMI {extra:?}"
-        ));
-    }
+    crate::exports::compare("DLL's export table", &exported, &want)?;
     let imports: BTreeSet<String> = file
         .imports()
         .map_err(|e| format!("cannot read the import table: {e}"))?
