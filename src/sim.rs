@@ -258,9 +258,6 @@ pub struct Simulation {
     full_factors: QlvStepFactors,
     /// The drivers' decay factor over a full grid substep, computed once.
     full_decay: f64,
-    /// The forces of eq 12 at the last plant state they were evaluated at: the sensor sample
-    /// and the outputs at the end of a step need them at the same state.
-    last_forces: Cell<Option<(PlantState, Forces<f64>)>>,
     /// The elastic forces of both films (eq 9) at the last delta they were evaluated at: the
     /// end of a substep is the start of the next one and the state the forces are needed at.
     last_fe: Cell<Option<(f64, [f64; 2])>>,
@@ -328,7 +325,6 @@ impl Simulation {
             ctl,
             full_factors,
             full_decay,
-            last_forces: Cell::new(None),
             last_fe: Cell::new(None),
             last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
             node_sincos,
@@ -401,7 +397,6 @@ impl Simulation {
             ctl,
             full_factors,
             full_decay,
-            last_forces: Cell::new(None),
             last_fe: Cell::new(None),
             last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
             node_sincos,
@@ -481,34 +476,38 @@ impl Simulation {
         self.cfg.control.g = g;
     }
 
-    /// Takes the samples and runs the controller ticks due at the current time.
+    /// Takes the samples and runs the controller ticks due at the current time. Returns the
+    /// forces of eq 12 at the current plant state when the sample evaluated them (the
+    /// outputs at the end of a step need them at the same state: [`Self::step_to`]).
     #[inline(always)]
-    fn process_events(&mut self, inputs: &Inputs) {
+    fn process_events(&mut self, inputs: &Inputs) -> Option<Forces<f64>> {
         let t = self.state.time;
         if self.ctl.next_event() > t + 1e-9 * self.cfg.max_step {
-            return;
+            return None;
         }
-        let truth = self.measured_truth(inputs);
+        let (truth, forces) = self.measured_truth(inputs);
         self.ctl.on_events(t, truth, inputs.v_cmd, inputs.f_ref);
         self.state.control.clone_from(&self.ctl.state);
+        forces
     }
 
     /// What the sensors read at the current time: [delta, F_int], the fields of
-    /// [`Self::plant_outputs`] without building the rest of them.
+    /// [`Self::plant_outputs`] without building the rest of them, and the forces of eq 12 they
+    /// were computed from (None where the mechanism does not assemble).
     #[inline(always)]
-    fn measured_truth(&self, inputs: &Inputs) -> [f64; 2] {
+    fn measured_truth(&self, inputs: &Inputs) -> ([f64; 2], Option<Forces<f64>>) {
         let s = &self.state.plant;
         let t = self.state.time;
         let f = match self.forces_at(s) {
             Ok(f) => f,
             // As plant_outputs: Outputs::default().
-            Err(_) => return [0.0, 0.0],
+            Err(_) => return ([0.0, 0.0], None),
         };
         let f_int = match self.cfg.mode {
             MotionMode::Force => inputs.f_ext.at(t),
             _ => self.cfg.params.m * self.kinematics(&self.motion(inputs), t)[2] + f.f_act,
         };
-        [s.delta, f_int]
+        ([s.delta, f_int], Some(f))
     }
 
     /// The voltage commands the drivers follow: the controller's, or the inputs'.
@@ -713,10 +712,24 @@ impl Simulation {
     /// there stays valid.
     #[inline(always)]
     pub fn do_step(&mut self, t_end: f64, inputs: &Inputs) -> Result<(), StepStop> {
+        self.step_to(t_end, inputs).map(|_| ())
+    }
+
+    /// [`Self::do_step`], returning the forces of eq 12 at the state reached when the last
+    /// substep's sample evaluated them there (None otherwise): the step's outputs
+    /// ([`Self::outputs_with`]) take them instead of evaluating them again. Nothing changes
+    /// the plant state between that sample and the end of the step.
+    #[inline(always)]
+    pub fn step_to(
+        &mut self,
+        t_end: f64,
+        inputs: &Inputs,
+    ) -> Result<Option<Forces<f64>>, StepStop> {
         let h = self.cfg.max_step;
         let eps = GRID_EPS * h;
         let t_start = self.state.time;
         let mut taken = 0u32;
+        let mut end_forces = None;
         // A grid point or event within eps of t_end is taken as t_end, so the internal times
         // are always the canonical k * h however the master accumulates its time.
         while self.state.time < t_end - eps {
@@ -748,7 +761,7 @@ impl Simulation {
                 Ok(next) => {
                     self.state.plant = next;
                     self.state.time = t_next;
-                    self.process_events(inputs);
+                    end_forces = self.process_events(inputs);
                 }
                 Err(cause) => {
                     let (t_ok, s_ok) = self.last_admissible(&self.state.plant, inputs, t, dt);
@@ -758,7 +771,7 @@ impl Simulation {
                 }
             }
         }
-        Ok(())
+        Ok(end_forces)
     }
 
     /// Bisection for the latest time in [t0, t0 + dt) that the substep can reach: at most
@@ -792,15 +805,10 @@ impl Simulation {
         (t0 + lo, best)
     }
 
-    /// The forces of eq 12 at `s`, from the one-entry cache when `s` is the state they were
-    /// last evaluated at (bit-identical: the same function of the same numbers).
+    /// The forces of eq 12 at `s`, with the elastic forces from their cache when it holds
+    /// them at `s.delta` (bit-identical: the same function of the same numbers).
     #[inline(always)]
     fn forces_at(&self, s: &PlantState) -> Result<Forces<f64>, AssemblyError> {
-        if let Some((at, f)) = self.last_forces.get() {
-            if at.same_as(s) {
-                return Ok(f);
-            }
-        }
         let fe = match self.cached_elastic_forces(s.delta) {
             Some(fe) => fe,
             None => {
@@ -809,20 +817,22 @@ impl Simulation {
                 fe
             }
         };
-        let f = self.plant.forces_with(s.delta, fe, s.h, s.v)?;
-        self.last_forces.set(Some((*s, f)));
-        Ok(f)
+        self.plant.forces_with(s.delta, fe, s.h, s.v)
     }
 
-    /// The plant outputs at the current time (the control fields are left at their defaults).
+    /// The plant outputs at the current time (the control fields are left at their defaults),
+    /// from `forces`, the forces of eq 12 at the current plant state, when given.
     #[inline(always)]
-    fn plant_outputs(&self, inputs: &Inputs) -> Outputs {
+    fn plant_outputs(&self, inputs: &Inputs, forces: Option<Forces<f64>>) -> Outputs {
         let s = &self.state.plant;
         let t = self.state.time;
         // The state was checked when it was reached, so the mechanism assembles here.
-        let f = match self.forces_at(s) {
-            Ok(f) => f,
-            Err(_) => return Outputs::default(),
+        let f = match forces {
+            Some(f) => f,
+            None => match self.forces_at(s) {
+                Ok(f) => f,
+                Err(_) => return Outputs::default(),
+            },
         };
         let (delta_ddot, f_int) = match self.cfg.mode {
             MotionMode::Force => {
@@ -851,7 +861,14 @@ impl Simulation {
     /// All outputs at the current time.
     #[inline(always)]
     pub fn outputs(&self, inputs: &Inputs) -> Outputs {
-        let mut o = self.plant_outputs(inputs);
+        self.outputs_with(inputs, None)
+    }
+
+    /// All outputs at the current time, from `forces`, the forces of eq 12 at the current
+    /// plant state, when given ([`Self::step_to`]).
+    #[inline(always)]
+    pub fn outputs_with(&self, inputs: &Inputs, forces: Option<Forces<f64>>) -> Outputs {
+        let mut o = self.plant_outputs(inputs, forces);
         self.fill_sampled(&mut o, inputs);
         o
     }

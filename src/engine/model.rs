@@ -524,19 +524,19 @@ impl Model {
         }
         let inputs = inputs_of(&self.values, &self.derivs, now);
         let sim = self.sim.as_mut().ok_or(CoreError::NoRun)?;
-        let result = sim.do_step(t + h, &inputs);
+        let result = sim.step_to(t + h, &inputs);
         // The outputs at the end of the step, from the inputs the step integrated. A step
         // that stopped early writes each output that is finite at the time it stopped; one
         // that is not (an overflow of absurd inputs or parameters, such as an infinite
         // acceleration (F_ext_in - F_act) / m) keeps its last value: none of the run's
         // results is ever infinite, and a state saved there restores.
         match &result {
-            Ok(()) => write_step_outputs(&mut self.values, sim, &inputs),
+            Ok(forces) => write_step_outputs(&mut self.values, sim, &inputs, *forces),
             Err(_) => write_stopped_step_outputs(&mut self.values, sim, &inputs),
         }
         self.clear_derivatives();
         match result {
-            Ok(()) => Ok(None),
+            Ok(_) => Ok(None),
             Err(StepStop::Stroke(e)) => {
                 self.failed = true;
                 Ok(Some(StrokeStop {

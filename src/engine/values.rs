@@ -7,7 +7,7 @@ use crate::control::observer::ObserverParams;
 use crate::control::sensors::SensorParams;
 use crate::control::ControlConfig;
 use crate::model::params::{DriverParams, FilmParams, QlvParams, SpringParams};
-use crate::model::{InputPoly, Params};
+use crate::model::{Forces, InputPoly, Params};
 use crate::sim::{Config, Inputs, MotionMode, Outputs, Simulation};
 use crate::variables::{self as vars, vr, Kind, N_VARS, VARIABLES};
 use std::ffi::CString;
@@ -250,8 +250,13 @@ pub fn write_outputs_with(
 /// calculated parameters are not rewritten: they are fixed for a run, and were written when
 /// it was built ([`write_outputs`]).
 #[inline(always)]
-pub fn write_step_outputs(values: &mut Values, sim: &Simulation, inputs: &Inputs) {
-    write_output_values(values, &sim.outputs(inputs));
+pub fn write_step_outputs(
+    values: &mut Values,
+    sim: &Simulation,
+    inputs: &Inputs,
+    forces: Option<Forces<f64>>,
+) {
+    write_output_values(values, &sim.outputs_with(inputs, forces));
 }
 
 /// After a step that stopped early (at the stroke): the outputs at the time it stopped, each

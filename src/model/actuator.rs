@@ -60,16 +60,6 @@ pub struct PlantState {
 }
 
 impl PlantState {
-    /// `self == other` (component-wise `==`, as the derived `PartialEq`), always inlined: the
-    /// key comparison of the step's forces cache.
-    #[inline(always)]
-    pub fn same_as(&self, other: &PlantState) -> bool {
-        self.delta == other.delta
-            && self.delta_dot == other.delta_dot
-            && self.h == other.h
-            && self.v == other.v
-    }
-
     /// Every component is a finite number: 0 x is (+ or -) 0 for a finite x and NaN for an
     /// infinite or NaN one, and a sum of zeros is 0 (one test instead of eight).
     #[inline]
