@@ -239,7 +239,8 @@ impl std::fmt::Display for RestoreError {
     }
 }
 
-/// The continuous state that determines the future of a run.
+/// The continuous state that determines the future of a run: what an FMU state saves
+/// ([`Simulation::saved_state`]) and a run is rebuilt from ([`Simulation::from_state`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SimState {
     pub time: f64,
@@ -247,12 +248,20 @@ pub struct SimState {
     pub control: ControlState,
 }
 
+/// The time and plant state of a live run; its controller state is kept in one place, the
+/// control loop's ([`Simulation::control`]), not copied at every tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunState {
+    pub time: f64,
+    pub plant: PlantState,
+}
+
 /// One run of the actuator.
 #[derive(Clone, Debug)]
 pub struct Simulation {
     pub cfg: Config,
     plant: Plant,
-    pub state: SimState,
+    pub state: RunState,
     ctl: ControlLoop,
     /// QLV factors of a full grid substep, computed once.
     full_factors: QlvStepFactors,
@@ -315,10 +324,9 @@ impl Simulation {
             start.v = inputs.v_cmd.map(|u| plant.clamp_command(u));
         }
         let mut sim = Simulation {
-            state: SimState {
+            state: RunState {
                 time: t_start,
                 plant: start,
-                control: ctl.state.clone(),
             },
             plant,
             cfg,
@@ -379,7 +387,7 @@ impl Simulation {
                 }
             }
         }
-        let ctl = ControlLoop::with_state(Self::loop_config(&cfg), t_start, state.control.clone())
+        let ctl = ControlLoop::with_state(Self::loop_config(&cfg), t_start, state.control)
             .map_err(RestoreError::Observer)?;
         let clocks = match kind {
             RunKind::Stepped { ended: false } => Clocks::Processed(state.time),
@@ -393,7 +401,10 @@ impl Simulation {
         let sim = Simulation {
             cfg,
             plant,
-            state,
+            state: RunState {
+                time: state.time,
+                plant: state.plant,
+            },
             ctl,
             full_factors,
             full_decay,
@@ -465,9 +476,18 @@ impl Simulation {
         }
     }
 
-    /// The controller loop (gain, configuration).
+    /// The controller loop (gain, configuration, and the controller state).
     pub fn control(&self) -> &ControlLoop {
         &self.ctl
+    }
+
+    /// The state that determines the future of the run, as an FMU state saves it.
+    pub fn saved_state(&self) -> SimState {
+        SimState {
+            time: self.state.time,
+            plant: self.state.plant,
+            control: self.ctl.state.clone(),
+        }
     }
 
     /// Tunes the force error gain G of eq 17 during the run.
@@ -487,7 +507,6 @@ impl Simulation {
         }
         let (truth, forces) = self.measured_truth(inputs);
         self.ctl.on_events(t, truth, inputs.v_cmd, inputs.f_ref);
-        self.state.control.clone_from(&self.ctl.state);
         forces
     }
 
@@ -877,7 +896,7 @@ impl Simulation {
     /// the reference, and the disturbance of eq 14.
     #[inline(always)]
     fn fill_sampled(&self, o: &mut Outputs, inputs: &Inputs) {
-        let c = &self.state.control;
+        let c = &self.ctl.state;
         let obs = &self.cfg.control.observer;
         o.meas = c.meas;
         o.f_ref = self.ctl.reference(self.state.time, inputs.f_ref);
@@ -1022,7 +1041,7 @@ mod tests {
         let inputs = Inputs::default();
         let stepped = RunKind::Stepped { ended: false };
         let restore = |sim: &Simulation, time: f64, kind: RunKind| {
-            let mut st = sim.state.clone();
+            let mut st = sim.saved_state();
             st.time = time;
             Simulation::from_state(sim.cfg.clone(), 0.0, st, kind).map(|_| ())
         };
@@ -1100,14 +1119,45 @@ mod tests {
             sim.kinematics(&Simulation::sine(&sim.cfg), sim.time()),
             Simulation::sine(&sim.cfg).kinematics(sim.time())
         );
-        let (at, f) = sim.last_forces.get().expect("forces cached");
         let direct = sim.plant.forces(s.delta, s.h, s.v).unwrap();
-        assert_eq!(at, s);
-        assert_eq!([f.f_act, f.f_s], [direct.f_act, direct.f_s]);
         assert_eq!(o.f_act, direct.f_act);
         assert_eq!(sim.cached_elastic_forces(s.delta), Some(fe));
         assert_eq!(sim.cached_elastic_forces(s.delta + 1e-9), None);
         assert_eq!(sim.full_decay, sim.plant.driver_decay(sim.cfg.max_step));
+    }
+
+    /// `step_to` hands over the forces of eq 12 only when the sample of its last substep
+    /// evaluated them at the state reached (equal to the direct evaluation there, and the
+    /// outputs from them equal to those evaluated afresh); a step whose last substep takes no
+    /// sample hands over none, not those of an earlier substep's sample.
+    #[test]
+    fn step_forces_are_those_of_the_state_reached() {
+        let cfg = Config::default();
+        let inputs = Inputs::default();
+        let mut sim = Simulation::new(cfg, 0.0, &inputs).unwrap();
+        // 0 -> 1.5 ms: a sample at 1 ms, none at 1.5 ms.
+        assert!(sim.step_to(1.5e-3, &inputs).unwrap().is_none());
+        // 1.5 -> 3 ms: samples at 2 and 3 ms, the last at the end of the step.
+        let f = sim
+            .step_to(3e-3, &inputs)
+            .unwrap()
+            .expect("a sample at the end");
+        let s = sim.state.plant;
+        let direct = sim.plant.forces(s.delta, s.h, s.v).unwrap();
+        assert_eq!(
+            [f.f_act, f.f_s, f.f_em[0], f.f_em[1], f.f_ve[0], f.f_ve[1]].map(f64::to_bits),
+            [
+                direct.f_act,
+                direct.f_s,
+                direct.f_em[0],
+                direct.f_em[1],
+                direct.f_ve[0],
+                direct.f_ve[1]
+            ]
+            .map(f64::to_bits)
+        );
+        let (given, fresh) = (sim.outputs_with(&inputs, Some(f)), sim.outputs(&inputs));
+        assert_eq!(format!("{given:?}"), format!("{fresh:?}"));
     }
 
     /// The profile's positions at the Gauss nodes of a full substep, by angle addition from

@@ -188,7 +188,7 @@ impl Saved {
                 .sim
                 .as_ref()
                 .filter(|_| !m.dirty)
-                .map(|sim| sim.state.clone()),
+                .map(|sim| sim.saved_state()),
             dirty: m.dirty || m.sim.is_none(),
             last_step_status: if m.failed { 2 } else { 0 },
             terminated: m.failed,
@@ -332,7 +332,7 @@ impl Saved {
 /// The sampled outputs of a run are copies of its controller's state (written by every step
 /// and event update, and by nothing else): they must be the saved controller's.
 fn check_sampled(values: &Values, sim: &Simulation) -> Result<(), ContentError> {
-    let c = &sim.state.control;
+    let c = &sim.control().state;
     let b = |x: bool| if x { 1.0 } else { 0.0 };
     let sampled = [
         (vr::DELTA_MEAS, c.meas[0]),

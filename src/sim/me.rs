@@ -341,7 +341,6 @@ impl Simulation {
             let o = self.me_outputs(inputs);
             self.ctl
                 .on_events(t, [o.delta, o.f_int], inputs.v_cmd, inputs.f_ref);
-            self.state.control.clone_from(&self.ctl.state);
         }
         EventResult::Continue {
             next: self.ctl.next_event(),
