@@ -73,6 +73,9 @@ const ME_INPUTS: [u32; 5] = [
 
 /// Longest single step, in internal substeps: bounds the time one step can take.
 const MAX_SUBSTEPS_PER_CALL: f64 = 1e8;
+/// The longest list of value references [`Model::get_reals_fast`] reads in one pass over the
+/// references (an importer's loop reads a few outputs; a longer list takes two passes).
+const FAST_READ: usize = 8;
 
 /// A step that ended early because the stroke was left.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -566,6 +569,28 @@ impl Model {
         if (self.dirty && phase == Phase::Configuring) || self.model_exchange() {
             return false;
         }
+        // An importer's loop reads a few values: each value reference is looked up once, its
+        // table index kept, and the values read from the kept indices once all are known.
+        if vrs.len() > FAST_READ {
+            return self.get_reals_fast_long(vrs, out);
+        }
+        let mut index = [0u16; FAST_READ];
+        for (k, &v) in index.iter_mut().zip(vrs) {
+            match vars::plain_real_index(v) {
+                Some(i) => *k = i as u16,
+                None => return false,
+            }
+        }
+        for (o, &i) in out.iter_mut().zip(&index) {
+            *o = self.values.reals[usize::from(i)];
+        }
+        true
+    }
+
+    /// [`Self::get_reals_fast`] for a list longer than [`FAST_READ`]: all value references
+    /// checked, then read.
+    #[inline(never)]
+    fn get_reals_fast_long(&self, vrs: &[u32], out: &mut [f64]) -> bool {
         if !vrs.iter().all(|&v| vars::plain_real_index(v).is_some()) {
             return false;
         }
@@ -864,11 +889,26 @@ mod tests {
         .unwrap();
         assert_eq!(out.map(f64::to_bits), general.map(f64::to_bits));
         assert!(out[0] != 0.0 && out[1] != 0.0);
+        // A list longer than FAST_READ (two passes) reads the same values.
+        let long: Vec<u32> = vrs.iter().chain(&vrs).copied().collect();
+        let mut out_long = [0.0; 12];
+        assert!(m.get_reals_fast(&long, &mut out_long, Phase::Running));
+        assert_eq!(out_long[..6], out[..]);
+        assert_eq!(out_long[6..], out[..]);
+        // A value reference off the fast path anywhere in the list: nothing is written, not
+        // even the values before it (short and long lists).
         for other in [vr::STATE_FIRST, vr::DER_FIRST + 3, vr::MOTION_MODE, 60_000] {
             let mut one = [7.0];
-            assert!(!m.get_reals_fast(&[vr::DELTA, other], &mut [0.0; 2], Phase::Running));
+            let mut two = [7.0; 2];
+            assert!(!m.get_reals_fast(&[vr::DELTA, other], &mut two, Phase::Running));
+            assert_eq!(two, [7.0; 2]);
             assert!(!m.get_reals_fast(&[other], &mut one, Phase::Running));
             assert_eq!(one, [7.0]);
+            let mut long = long.clone();
+            long[10] = other;
+            let mut out_long = [7.0; 12];
+            assert!(!m.get_reals_fast(&long, &mut out_long, Phase::Running));
+            assert_eq!(out_long, [7.0; 12]);
         }
         let mut me = Model::new(Interface::ModelExchange);
         me.setup_experiment(0.0, None).unwrap();
