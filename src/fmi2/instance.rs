@@ -218,7 +218,8 @@ impl Instance {
         self.status(Func::GetRealOutputDerivatives, r)
     }
 
-    /// fmi2DoStep.
+    /// fmi2DoStep (inline into the export, so that the step pays one call frame less).
+    #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
         let f = Func::DoStep;
         let r = self.model.do_step(t, h);
