@@ -239,7 +239,8 @@ impl std::fmt::Display for RestoreError {
     }
 }
 
-/// The continuous state that determines the future of a run.
+/// The continuous state that determines the future of a run: what an FMU state saves
+/// ([`Simulation::saved_state`]) and a run is rebuilt from ([`Simulation::from_state`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SimState {
     pub time: f64,
@@ -247,20 +248,25 @@ pub struct SimState {
     pub control: ControlState,
 }
 
+/// The time and plant state of a live run; its controller state is kept in one place, the
+/// control loop's ([`Simulation::control`]), not copied at every tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunState {
+    pub time: f64,
+    pub plant: PlantState,
+}
+
 /// One run of the actuator.
 #[derive(Clone, Debug)]
 pub struct Simulation {
     pub cfg: Config,
     plant: Plant,
-    pub state: SimState,
+    pub state: RunState,
     ctl: ControlLoop,
     /// QLV factors of a full grid substep, computed once.
     full_factors: QlvStepFactors,
     /// The drivers' decay factor over a full grid substep, computed once.
     full_decay: f64,
-    /// The forces of eq 12 at the last plant state they were evaluated at: the sensor sample
-    /// and the outputs at the end of a step need them at the same state.
-    last_forces: Cell<Option<(PlantState, Forces<f64>)>>,
     /// The elastic forces of both films (eq 9) at the last delta they were evaluated at: the
     /// end of a substep is the start of the next one and the state the forces are needed at.
     last_fe: Cell<Option<(f64, [f64; 2])>>,
@@ -318,17 +324,15 @@ impl Simulation {
             start.v = inputs.v_cmd.map(|u| plant.clamp_command(u));
         }
         let mut sim = Simulation {
-            state: SimState {
+            state: RunState {
                 time: t_start,
                 plant: start,
-                control: ctl.state.clone(),
             },
             plant,
             cfg,
             ctl,
             full_factors,
             full_decay,
-            last_forces: Cell::new(None),
             last_fe: Cell::new(None),
             last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
             node_sincos,
@@ -383,7 +387,7 @@ impl Simulation {
                 }
             }
         }
-        let ctl = ControlLoop::with_state(Self::loop_config(&cfg), t_start, state.control.clone())
+        let ctl = ControlLoop::with_state(Self::loop_config(&cfg), t_start, state.control)
             .map_err(RestoreError::Observer)?;
         let clocks = match kind {
             RunKind::Stepped { ended: false } => Clocks::Processed(state.time),
@@ -397,11 +401,13 @@ impl Simulation {
         let sim = Simulation {
             cfg,
             plant,
-            state,
+            state: RunState {
+                time: state.time,
+                plant: state.plant,
+            },
             ctl,
             full_factors,
             full_decay,
-            last_forces: Cell::new(None),
             last_fe: Cell::new(None),
             last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
             node_sincos,
@@ -470,9 +476,18 @@ impl Simulation {
         }
     }
 
-    /// The controller loop (gain, configuration).
+    /// The controller loop (gain, configuration, and the controller state).
     pub fn control(&self) -> &ControlLoop {
         &self.ctl
+    }
+
+    /// The state that determines the future of the run, as an FMU state saves it.
+    pub fn saved_state(&self) -> SimState {
+        SimState {
+            time: self.state.time,
+            plant: self.state.plant,
+            control: self.ctl.state.clone(),
+        }
     }
 
     /// Tunes the force error gain G of eq 17 during the run.
@@ -481,34 +496,37 @@ impl Simulation {
         self.cfg.control.g = g;
     }
 
-    /// Takes the samples and runs the controller ticks due at the current time.
+    /// Takes the samples and runs the controller ticks due at the current time. Returns the
+    /// forces of eq 12 at the current plant state when the sample evaluated them (the
+    /// outputs at the end of a step need them at the same state: [`Self::step_to`]).
     #[inline(always)]
-    fn process_events(&mut self, inputs: &Inputs) {
+    fn process_events(&mut self, inputs: &Inputs) -> Option<Forces<f64>> {
         let t = self.state.time;
         if self.ctl.next_event() > t + 1e-9 * self.cfg.max_step {
-            return;
+            return None;
         }
-        let truth = self.measured_truth(inputs);
+        let (truth, forces) = self.measured_truth(inputs);
         self.ctl.on_events(t, truth, inputs.v_cmd, inputs.f_ref);
-        self.state.control.clone_from(&self.ctl.state);
+        forces
     }
 
     /// What the sensors read at the current time: [delta, F_int], the fields of
-    /// [`Self::plant_outputs`] without building the rest of them.
+    /// [`Self::plant_outputs`] without building the rest of them, and the forces of eq 12 they
+    /// were computed from (None where the mechanism does not assemble).
     #[inline(always)]
-    fn measured_truth(&self, inputs: &Inputs) -> [f64; 2] {
+    fn measured_truth(&self, inputs: &Inputs) -> ([f64; 2], Option<Forces<f64>>) {
         let s = &self.state.plant;
         let t = self.state.time;
         let f = match self.forces_at(s) {
             Ok(f) => f,
             // As plant_outputs: Outputs::default().
-            Err(_) => return [0.0, 0.0],
+            Err(_) => return ([0.0, 0.0], None),
         };
         let f_int = match self.cfg.mode {
             MotionMode::Force => inputs.f_ext.at(t),
             _ => self.cfg.params.m * self.kinematics(&self.motion(inputs), t)[2] + f.f_act,
         };
-        [s.delta, f_int]
+        ([s.delta, f_int], Some(f))
     }
 
     /// The voltage commands the drivers follow: the controller's, or the inputs'.
@@ -713,10 +731,24 @@ impl Simulation {
     /// there stays valid.
     #[inline(always)]
     pub fn do_step(&mut self, t_end: f64, inputs: &Inputs) -> Result<(), StepStop> {
+        self.step_to(t_end, inputs).map(|_| ())
+    }
+
+    /// [`Self::do_step`], returning the forces of eq 12 at the state reached when the last
+    /// substep's sample evaluated them there (None otherwise): the step's outputs
+    /// ([`Self::outputs_with`]) take them instead of evaluating them again. Nothing changes
+    /// the plant state between that sample and the end of the step.
+    #[inline(always)]
+    pub fn step_to(
+        &mut self,
+        t_end: f64,
+        inputs: &Inputs,
+    ) -> Result<Option<Forces<f64>>, StepStop> {
         let h = self.cfg.max_step;
         let eps = GRID_EPS * h;
         let t_start = self.state.time;
         let mut taken = 0u32;
+        let mut end_forces = None;
         // A grid point or event within eps of t_end is taken as t_end, so the internal times
         // are always the canonical k * h however the master accumulates its time.
         while self.state.time < t_end - eps {
@@ -748,7 +780,7 @@ impl Simulation {
                 Ok(next) => {
                     self.state.plant = next;
                     self.state.time = t_next;
-                    self.process_events(inputs);
+                    end_forces = self.process_events(inputs);
                 }
                 Err(cause) => {
                     let (t_ok, s_ok) = self.last_admissible(&self.state.plant, inputs, t, dt);
@@ -758,7 +790,7 @@ impl Simulation {
                 }
             }
         }
-        Ok(())
+        Ok(end_forces)
     }
 
     /// Bisection for the latest time in [t0, t0 + dt) that the substep can reach: at most
@@ -792,15 +824,10 @@ impl Simulation {
         (t0 + lo, best)
     }
 
-    /// The forces of eq 12 at `s`, from the one-entry cache when `s` is the state they were
-    /// last evaluated at (bit-identical: the same function of the same numbers).
+    /// The forces of eq 12 at `s`, with the elastic forces from their cache when it holds
+    /// them at `s.delta` (bit-identical: the same function of the same numbers).
     #[inline(always)]
     fn forces_at(&self, s: &PlantState) -> Result<Forces<f64>, AssemblyError> {
-        if let Some((at, f)) = self.last_forces.get() {
-            if at.same_as(s) {
-                return Ok(f);
-            }
-        }
         let fe = match self.cached_elastic_forces(s.delta) {
             Some(fe) => fe,
             None => {
@@ -809,20 +836,22 @@ impl Simulation {
                 fe
             }
         };
-        let f = self.plant.forces_with(s.delta, fe, s.h, s.v)?;
-        self.last_forces.set(Some((*s, f)));
-        Ok(f)
+        self.plant.forces_with(s.delta, fe, s.h, s.v)
     }
 
-    /// The plant outputs at the current time (the control fields are left at their defaults).
+    /// The plant outputs at the current time (the control fields are left at their defaults),
+    /// from `forces`, the forces of eq 12 at the current plant state, when given.
     #[inline(always)]
-    fn plant_outputs(&self, inputs: &Inputs) -> Outputs {
+    fn plant_outputs(&self, inputs: &Inputs, forces: Option<Forces<f64>>) -> Outputs {
         let s = &self.state.plant;
         let t = self.state.time;
         // The state was checked when it was reached, so the mechanism assembles here.
-        let f = match self.forces_at(s) {
-            Ok(f) => f,
-            Err(_) => return Outputs::default(),
+        let f = match forces {
+            Some(f) => f,
+            None => match self.forces_at(s) {
+                Ok(f) => f,
+                Err(_) => return Outputs::default(),
+            },
         };
         let (delta_ddot, f_int) = match self.cfg.mode {
             MotionMode::Force => {
@@ -851,7 +880,14 @@ impl Simulation {
     /// All outputs at the current time.
     #[inline(always)]
     pub fn outputs(&self, inputs: &Inputs) -> Outputs {
-        let mut o = self.plant_outputs(inputs);
+        self.outputs_with(inputs, None)
+    }
+
+    /// All outputs at the current time, from `forces`, the forces of eq 12 at the current
+    /// plant state, when given ([`Self::step_to`]).
+    #[inline(always)]
+    pub fn outputs_with(&self, inputs: &Inputs, forces: Option<Forces<f64>>) -> Outputs {
+        let mut o = self.plant_outputs(inputs, forces);
         self.fill_sampled(&mut o, inputs);
         o
     }
@@ -860,7 +896,7 @@ impl Simulation {
     /// the reference, and the disturbance of eq 14.
     #[inline(always)]
     fn fill_sampled(&self, o: &mut Outputs, inputs: &Inputs) {
-        let c = &self.state.control;
+        let c = &self.ctl.state;
         let obs = &self.cfg.control.observer;
         o.meas = c.meas;
         o.f_ref = self.ctl.reference(self.state.time, inputs.f_ref);
@@ -1005,7 +1041,7 @@ mod tests {
         let inputs = Inputs::default();
         let stepped = RunKind::Stepped { ended: false };
         let restore = |sim: &Simulation, time: f64, kind: RunKind| {
-            let mut st = sim.state.clone();
+            let mut st = sim.saved_state();
             st.time = time;
             Simulation::from_state(sim.cfg.clone(), 0.0, st, kind).map(|_| ())
         };
@@ -1083,14 +1119,45 @@ mod tests {
             sim.kinematics(&Simulation::sine(&sim.cfg), sim.time()),
             Simulation::sine(&sim.cfg).kinematics(sim.time())
         );
-        let (at, f) = sim.last_forces.get().expect("forces cached");
         let direct = sim.plant.forces(s.delta, s.h, s.v).unwrap();
-        assert_eq!(at, s);
-        assert_eq!([f.f_act, f.f_s], [direct.f_act, direct.f_s]);
         assert_eq!(o.f_act, direct.f_act);
         assert_eq!(sim.cached_elastic_forces(s.delta), Some(fe));
         assert_eq!(sim.cached_elastic_forces(s.delta + 1e-9), None);
         assert_eq!(sim.full_decay, sim.plant.driver_decay(sim.cfg.max_step));
+    }
+
+    /// `step_to` hands over the forces of eq 12 only when the sample of its last substep
+    /// evaluated them at the state reached (equal to the direct evaluation there, and the
+    /// outputs from them equal to those evaluated afresh); a step whose last substep takes no
+    /// sample hands over none, not those of an earlier substep's sample.
+    #[test]
+    fn step_forces_are_those_of_the_state_reached() {
+        let cfg = Config::default();
+        let inputs = Inputs::default();
+        let mut sim = Simulation::new(cfg, 0.0, &inputs).unwrap();
+        // 0 -> 1.5 ms: a sample at 1 ms, none at 1.5 ms.
+        assert!(sim.step_to(1.5e-3, &inputs).unwrap().is_none());
+        // 1.5 -> 3 ms: samples at 2 and 3 ms, the last at the end of the step.
+        let f = sim
+            .step_to(3e-3, &inputs)
+            .unwrap()
+            .expect("a sample at the end");
+        let s = sim.state.plant;
+        let direct = sim.plant.forces(s.delta, s.h, s.v).unwrap();
+        assert_eq!(
+            [f.f_act, f.f_s, f.f_em[0], f.f_em[1], f.f_ve[0], f.f_ve[1]].map(f64::to_bits),
+            [
+                direct.f_act,
+                direct.f_s,
+                direct.f_em[0],
+                direct.f_em[1],
+                direct.f_ve[0],
+                direct.f_ve[1]
+            ]
+            .map(f64::to_bits)
+        );
+        let (given, fresh) = (sim.outputs_with(&inputs, Some(f)), sim.outputs(&inputs));
+        assert_eq!(format!("{given:?}"), format!("{fresh:?}"));
     }
 
     /// The profile's positions at the Gauss nodes of a full substep, by angle addition from
