@@ -196,6 +196,21 @@ pub fn value_problem(var: &vars::Var, value: Value) -> Option<ValueProblem> {
 /// The inputs over a step starting at `t`, from the held values and input derivatives.
 #[inline(always)]
 pub fn inputs_of(values: &Values, derivs: &[[f64; 2]; N_VARS], t: f64) -> Inputs {
+    // The plant's values have N_VARS entries: indexing the array needs no checks.
+    match <&[f64; N_VARS]>::try_from(&values.reals[..]) {
+        Ok(reals) => inputs_from(reals, derivs, t),
+        Err(_) => inputs_from(&values.reals[..], derivs, t),
+    }
+}
+
+/// [`inputs_of`] on the values as an array (no bounds checks) or, should the table have
+/// another length, as a slice.
+#[inline(always)]
+fn inputs_from<R: std::ops::Index<usize, Output = f64> + ?Sized>(
+    reals: &R,
+    derivs: &[[f64; 2]; N_VARS],
+    t: f64,
+) -> Inputs {
     // The inputs' table indices, evaluated at compile time (a `const` item, not a call on
     // the step path).
     const V1_IN: usize = vars::index_const(vr::V1_IN);
@@ -206,14 +221,14 @@ pub fn inputs_of(values: &Values, derivs: &[[f64; 2]; N_VARS], t: f64) -> Inputs
     const F_REF_IN: usize = vars::index_const(vr::F_REF_IN);
     let poly = |i: usize| InputPoly {
         t0: t,
-        c: [values.reals[i], derivs[i][0], derivs[i][1]],
+        c: [reals[i], derivs[i][0], derivs[i][1]],
     };
     Inputs {
-        v_cmd: [values.reals[V1_IN], values.reals[V2_IN]],
+        v_cmd: [reals[V1_IN], reals[V2_IN]],
         delta: poly(DELTA_IN),
         delta_dot: poly(DELTA_DOT_IN),
         f_ext: poly(F_EXT_IN),
-        f_ref: values.reals[F_REF_IN],
+        f_ref: reals[F_REF_IN],
     }
 }
 
