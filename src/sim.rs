@@ -501,12 +501,27 @@ impl Simulation {
     /// outputs at the end of a step need them at the same state: [`Self::step_to`]).
     #[inline(always)]
     fn process_events(&mut self, inputs: &Inputs) -> Option<Forces<f64>> {
+        let events = self.ctl.event_times();
+        self.process_events_at(inputs, events, events[0].min(events[1]))
+    }
+
+    /// [`Self::process_events`] with the controller's [`ControlLoop::event_times`] and their
+    /// minimum, the next event, already computed (by the substep that ends here: nothing
+    /// between changes them).
+    #[inline(always)]
+    fn process_events_at(
+        &mut self,
+        inputs: &Inputs,
+        events: [f64; 2],
+        next_event: f64,
+    ) -> Option<Forces<f64>> {
         let t = self.state.time;
-        if self.ctl.next_event() > t + 1e-9 * self.cfg.max_step {
+        if next_event > t + 1e-9 * self.cfg.max_step {
             return None;
         }
         let (truth, forces) = self.measured_truth(inputs);
-        self.ctl.on_events(t, truth, inputs.v_cmd, inputs.f_ref);
+        self.ctl
+            .on_events_at(events, t, truth, inputs.v_cmd, inputs.f_ref);
         forces
     }
 
@@ -765,7 +780,9 @@ impl Simulation {
             let x = t / h;
             let k = math::floor(x + GRID_EPS + 16.0 * f64::EPSILON * x.abs()) + 1.0;
             let grid = k * h;
-            let next = grid.min(self.ctl.next_event());
+            let events = self.ctl.event_times();
+            let next_event = events[0].min(events[1]);
+            let next = grid.min(next_event);
             let t_next = if next > t_end + eps { t_end } else { next };
             if t_next <= t || t_next.is_nan() {
                 // Only reachable if time could no longer resolve a substep; never loop on it.
@@ -780,7 +797,7 @@ impl Simulation {
                 Ok(next) => {
                     self.state.plant = next;
                     self.state.time = t_next;
-                    end_forces = self.process_events(inputs);
+                    end_forces = self.process_events_at(inputs, events, next_event);
                 }
                 Err(cause) => {
                     let (t_ok, s_ok) = self.last_admissible(&self.state.plant, inputs, t, dt);

@@ -170,8 +170,18 @@ impl ControlLoop {
     /// The time of the next sample or tick.
     #[inline]
     pub fn next_event(&self) -> f64 {
-        self.sample_time(self.state.next_sample)
-            .min(self.tick_time(self.state.next_tick))
+        let [sample, tick] = self.event_times();
+        sample.min(tick)
+    }
+
+    /// The instants of the next sample and of the next tick: [`Self::next_event`] is the
+    /// earlier, [`Self::on_events_at`] takes them (a step computes them once per substep).
+    #[inline(always)]
+    pub fn event_times(&self) -> [f64; 2] {
+        [
+            self.sample_time(self.state.next_sample),
+            self.tick_time(self.state.next_tick),
+        ]
     }
 
     fn due(t_event: f64, t: f64, scale: f64) -> bool {
@@ -214,13 +224,26 @@ impl ControlLoop {
     /// [delta, F_int] at t; `v_in` are the open-loop commands, `f_ref_in` the reference input.
     #[inline(always)]
     pub fn on_events(&mut self, t: f64, truth: [f64; 2], v_in: [f64; 2], f_ref_in: f64) {
+        self.on_events_at(self.event_times(), t, truth, v_in, f_ref_in);
+    }
+
+    /// [`Self::on_events`] with the instants of the next sample and tick,
+    /// [`Self::event_times`], already computed (a sample leaves the tick's instant as it is).
+    #[inline(always)]
+    pub fn on_events_at(
+        &mut self,
+        [t_sample, t_tick]: [f64; 2],
+        t: f64,
+        truth: [f64; 2],
+        v_in: [f64; 2],
+        f_ref_in: f64,
+    ) {
         let scale = self.cfg.sensor.ts.min(self.cfg.ts);
-        if Self::due(self.sample_time(self.state.next_sample), t, scale) {
+        if Self::due(t_sample, t, scale) {
             self.state.meas = sensors::sample(&self.cfg.sensor, &mut self.state.rng, truth);
             self.state.next_sample += 1;
         }
-        if Self::due(self.tick_time(self.state.next_tick), t, scale) {
-            let t_tick = self.tick_time(self.state.next_tick);
+        if Self::due(t_tick, t, scale) {
             self.tick(t_tick, v_in, f_ref_in);
             self.state.next_tick += 1;
         }
