@@ -277,6 +277,9 @@ pub struct Simulation {
     /// sin and cos of omega s_k max_step at the Gauss nodes s_k of a full substep: the
     /// profile's positions there by angle addition from its sine and cosine at the start.
     node_sincos: [[f64; 2]; 3],
+    /// The shortest of the substep, sample and tick periods ([`Self::substep_quotient`]),
+    /// computed once for the run.
+    shortest_period: f64,
 }
 
 /// The key of an empty time cache: the bits of a NaN, which no time of a run has.
@@ -318,6 +321,7 @@ impl Simulation {
         let full_factors = plant.qlv_factors(cfg.max_step);
         let full_decay = plant.driver_decay(cfg.max_step);
         let node_sincos = Self::node_sincos(&cfg);
+        let shortest_period = Self::shortest_period(&cfg);
         let mut start = plant.relaxed_state(delta, delta_dot);
         if !cfg.params.driver.enabled && !cfg.control.enabled {
             // An ideal driver applies the clamped command from the first instant.
@@ -336,6 +340,7 @@ impl Simulation {
             last_fe: Cell::new(None),
             last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
             node_sincos,
+            shortest_period,
         };
         sim.process_events(inputs);
         if !sim.cfg.params.driver.enabled && sim.cfg.control.enabled {
@@ -398,6 +403,7 @@ impl Simulation {
         let full_factors = plant.qlv_factors(cfg.max_step);
         let full_decay = plant.driver_decay(cfg.max_step);
         let node_sincos = Self::node_sincos(&cfg);
+        let shortest_period = Self::shortest_period(&cfg);
         let sim = Simulation {
             cfg,
             plant,
@@ -411,6 +417,7 @@ impl Simulation {
             last_fe: Cell::new(None),
             last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
             node_sincos,
+            shortest_period,
         };
         // The start is where a run begins, wherever it lies; a stopped run does not step on.
         if kind == (RunKind::Stepped { ended: false }) && sim.state.time != t_start {
@@ -710,9 +717,13 @@ impl Simulation {
     /// (t_end - time) / the shortest of the substep, sample and tick periods.
     #[inline]
     fn substep_quotient(&self, t_end: f64) -> f64 {
-        let c = &self.cfg.control;
-        let h = self.cfg.max_step.min(c.ts).min(c.sensor.ts);
-        (t_end - self.state.time) / h
+        (t_end - self.state.time) / self.shortest_period
+    }
+
+    /// The shortest of the substep, sample and tick periods of `cfg`.
+    fn shortest_period(cfg: &Config) -> f64 {
+        let c = &cfg.control;
+        cfg.max_step.min(c.ts).min(c.sensor.ts)
     }
 
     /// The most substeps a step over `span` seconds can take: each substep ends at a grid

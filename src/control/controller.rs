@@ -92,6 +92,9 @@ pub struct ControlLoop {
     /// amplitude and period stay those of the configuration the loop was built with (only the
     /// gain G is tuned during a run).
     last_triangle: Cell<Option<(u64, f64)>>,
+    /// The shorter of the sample and tick periods, the scale of "due now"
+    /// ([`Self::on_events_at`]), computed once (only the gain G is tuned during a run).
+    event_scale: f64,
 }
 
 /// `k as f64`, bit for bit, through the signed conversion (one instruction on x86-64, where
@@ -123,11 +126,12 @@ impl ControlLoop {
             saturated: [false; 2],
         };
         Ok(ControlLoop {
-            cfg,
             obs,
             state,
             t_start,
             last_triangle: Cell::new(None),
+            event_scale: cfg.sensor.ts.min(cfg.ts),
+            cfg,
         })
     }
 
@@ -238,7 +242,7 @@ impl ControlLoop {
         v_in: [f64; 2],
         f_ref_in: f64,
     ) {
-        let scale = self.cfg.sensor.ts.min(self.cfg.ts);
+        let scale = self.event_scale;
         if Self::due(t_sample, t, scale) {
             self.state.meas = sensors::sample(&self.cfg.sensor, &mut self.state.rng, truth);
             self.state.next_sample += 1;
