@@ -280,6 +280,8 @@ pub struct Simulation {
     /// The shortest of the substep, sample and tick periods ([`Self::substep_quotient`]),
     /// computed once for the run.
     shortest_period: f64,
+    /// The profile's angular frequency 2 pi frequency ([`Self::sine`]), computed once.
+    omega: f64,
 }
 
 /// The key of an empty time cache: the bits of a NaN, which no time of a run has.
@@ -322,6 +324,7 @@ impl Simulation {
         let full_decay = plant.driver_decay(cfg.max_step);
         let node_sincos = Self::node_sincos(&cfg);
         let shortest_period = Self::shortest_period(&cfg);
+        let omega = 2.0 * PI * cfg.frequency;
         let mut start = plant.relaxed_state(delta, delta_dot);
         if !cfg.params.driver.enabled && !cfg.control.enabled {
             // An ideal driver applies the clamped command from the first instant.
@@ -341,6 +344,7 @@ impl Simulation {
             last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
             node_sincos,
             shortest_period,
+            omega,
         };
         sim.process_events(inputs);
         if !sim.cfg.params.driver.enabled && sim.cfg.control.enabled {
@@ -404,6 +408,7 @@ impl Simulation {
         let full_decay = plant.driver_decay(cfg.max_step);
         let node_sincos = Self::node_sincos(&cfg);
         let shortest_period = Self::shortest_period(&cfg);
+        let omega = 2.0 * PI * cfg.frequency;
         let sim = Simulation {
             cfg,
             plant,
@@ -418,6 +423,7 @@ impl Simulation {
             last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
             node_sincos,
             shortest_period,
+            omega,
         };
         // The start is where a run begins, wherever it lies; a stopped run does not step on.
         if kind == (RunKind::Stepped { ended: false }) && sim.state.time != t_start {
@@ -595,7 +601,10 @@ impl Simulation {
                 delta: inputs.delta,
                 delta_dot: inputs.delta_dot,
             },
-            _ => Self::sine(&self.cfg),
+            _ => Motion::Sine {
+                amplitude: self.cfg.amplitude,
+                omega: self.omega,
+            },
         }
     }
 
