@@ -112,6 +112,16 @@ impl Unit {
         }
     }
 
+    /// Whether [`Self::take_clamp_notices`] has a notice to give (a controller unit gives
+    /// none): the step's test, inline, of the common case (none).
+    #[inline(always)]
+    pub fn clamp_news(&self) -> bool {
+        match self {
+            Unit::Plant(m) => m.clamp_news(),
+            Unit::Controller(_) => false,
+        }
+    }
+
     pub fn take_clamp_notices(&mut self) -> Option<[Option<Notice>; 2]> {
         match self {
             Unit::Plant(m) => m.take_clamp_notices(),

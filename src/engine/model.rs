@@ -360,8 +360,8 @@ impl Model {
 
     /// Whether [`Self::clamp_notice`] has a notice to give: a film not yet told whose
     /// command is clamped (the same test, without building the notice).
-    #[inline]
-    fn clamp_news(&self) -> bool {
+    #[inline(always)]
+    pub fn clamp_news(&self) -> bool {
         let Some(sim) = self.sim.as_ref() else {
             return false;
         };

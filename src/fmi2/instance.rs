@@ -223,8 +223,10 @@ impl Instance {
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
         let f = Func::DoStep;
         let r = self.model.do_step(t, h);
-        if let Some(n) = self.model.take_clamp_notices() {
-            self.tell(f, n.into_iter().flatten());
+        if self.model.clamp_news() {
+            if let Some(n) = self.model.take_clamp_notices() {
+                self.tell(f, n.into_iter().flatten());
+            }
         }
         match r {
             Err(e) => self.fail(f, e),
