@@ -515,7 +515,7 @@ impl Model {
     /// stopped at the stroke inside it; the run has then ended.
     #[inline(always)]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Option<StrokeStop>, CoreError> {
-        let sim = self.sim.as_ref().ok_or(CoreError::NoRun)?;
+        let sim = self.sim.as_mut().ok_or(CoreError::NoRun)?;
         let now = sim.time();
         check_step(t, h, now, self.stop_time)?;
         if sim.beyond_substeps(t + h, MAX_SUBSTEPS_PER_CALL) {
@@ -526,7 +526,6 @@ impl Model {
             .into());
         }
         let inputs = inputs_of(&self.values, &self.derivs, now);
-        let sim = self.sim.as_mut().ok_or(CoreError::NoRun)?;
         let result = sim.step_to(t + h, &inputs);
         // The outputs at the end of the step, from the inputs the step integrated. A step
         // that stopped early writes each output that is finite at the time it stopped; one
