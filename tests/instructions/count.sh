@@ -19,9 +19,9 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$root"
-# The default step's budget in instructions: the count of the code (1,995) plus about 5 %, so
+# The default step's budget in instructions: the count of the code (1,988) plus about 5 %, so
 # that a gain cannot silently be lost (the target is 2,000).
-budget="${INSTRUCTION_BUDGET:-2095}"
+budget="${INSTRUCTION_BUDGET:-2090}"
 target=2000
 mode=all
 fmu=""
