@@ -277,6 +277,11 @@ pub struct Simulation {
     /// sin and cos of omega s_k max_step at the Gauss nodes s_k of a full substep: the
     /// profile's positions there by angle addition from its sine and cosine at the start.
     node_sincos: [[f64; 2]; 3],
+    /// The shortest of the substep, sample and tick periods ([`Self::substep_quotient`]),
+    /// computed once for the run.
+    shortest_period: f64,
+    /// The profile's angular frequency 2 pi frequency ([`Self::sine`]), computed once.
+    omega: f64,
 }
 
 /// The key of an empty time cache: the bits of a NaN, which no time of a run has.
@@ -318,6 +323,8 @@ impl Simulation {
         let full_factors = plant.qlv_factors(cfg.max_step);
         let full_decay = plant.driver_decay(cfg.max_step);
         let node_sincos = Self::node_sincos(&cfg);
+        let shortest_period = Self::shortest_period(&cfg);
+        let omega = 2.0 * PI * cfg.frequency;
         let mut start = plant.relaxed_state(delta, delta_dot);
         if !cfg.params.driver.enabled && !cfg.control.enabled {
             // An ideal driver applies the clamped command from the first instant.
@@ -336,6 +343,8 @@ impl Simulation {
             last_fe: Cell::new(None),
             last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
             node_sincos,
+            shortest_period,
+            omega,
         };
         sim.process_events(inputs);
         if !sim.cfg.params.driver.enabled && sim.cfg.control.enabled {
@@ -398,6 +407,8 @@ impl Simulation {
         let full_factors = plant.qlv_factors(cfg.max_step);
         let full_decay = plant.driver_decay(cfg.max_step);
         let node_sincos = Self::node_sincos(&cfg);
+        let shortest_period = Self::shortest_period(&cfg);
+        let omega = 2.0 * PI * cfg.frequency;
         let sim = Simulation {
             cfg,
             plant,
@@ -411,6 +422,8 @@ impl Simulation {
             last_fe: Cell::new(None),
             last_sine: Cell::new((NO_TIME, 0.0, 0.0)),
             node_sincos,
+            shortest_period,
+            omega,
         };
         // The start is where a run begins, wherever it lies; a stopped run does not step on.
         if kind == (RunKind::Stepped { ended: false }) && sim.state.time != t_start {
@@ -501,12 +514,27 @@ impl Simulation {
     /// outputs at the end of a step need them at the same state: [`Self::step_to`]).
     #[inline(always)]
     fn process_events(&mut self, inputs: &Inputs) -> Option<Forces<f64>> {
+        let events = self.ctl.event_times();
+        self.process_events_at(inputs, events, events[0].min(events[1]))
+    }
+
+    /// [`Self::process_events`] with the controller's [`ControlLoop::event_times`] and their
+    /// minimum, the next event, already computed (by the substep that ends here: nothing
+    /// between changes them).
+    #[inline(always)]
+    fn process_events_at(
+        &mut self,
+        inputs: &Inputs,
+        events: [f64; 2],
+        next_event: f64,
+    ) -> Option<Forces<f64>> {
         let t = self.state.time;
-        if self.ctl.next_event() > t + 1e-9 * self.cfg.max_step {
+        if next_event > t + 1e-9 * self.cfg.max_step {
             return None;
         }
         let (truth, forces) = self.measured_truth(inputs);
-        self.ctl.on_events(t, truth, inputs.v_cmd, inputs.f_ref);
+        self.ctl
+            .on_events_at(events, t, truth, inputs.v_cmd, inputs.f_ref);
         forces
     }
 
@@ -573,7 +601,10 @@ impl Simulation {
                 delta: inputs.delta,
                 delta_dot: inputs.delta_dot,
             },
-            _ => Self::sine(&self.cfg),
+            _ => Motion::Sine {
+                amplitude: self.cfg.amplitude,
+                omega: self.omega,
+            },
         }
     }
 
@@ -695,9 +726,13 @@ impl Simulation {
     /// (t_end - time) / the shortest of the substep, sample and tick periods.
     #[inline]
     fn substep_quotient(&self, t_end: f64) -> f64 {
-        let c = &self.cfg.control;
-        let h = self.cfg.max_step.min(c.ts).min(c.sensor.ts);
-        (t_end - self.state.time) / h
+        (t_end - self.state.time) / self.shortest_period
+    }
+
+    /// The shortest of the substep, sample and tick periods of `cfg`.
+    fn shortest_period(cfg: &Config) -> f64 {
+        let c = &cfg.control;
+        cfg.max_step.min(c.ts).min(c.sensor.ts)
     }
 
     /// The most substeps a step over `span` seconds can take: each substep ends at a grid
@@ -765,7 +800,9 @@ impl Simulation {
             let x = t / h;
             let k = math::floor(x + GRID_EPS + 16.0 * f64::EPSILON * x.abs()) + 1.0;
             let grid = k * h;
-            let next = grid.min(self.ctl.next_event());
+            let events = self.ctl.event_times();
+            let next_event = events[0].min(events[1]);
+            let next = grid.min(next_event);
             let t_next = if next > t_end + eps { t_end } else { next };
             if t_next <= t || t_next.is_nan() {
                 // Only reachable if time could no longer resolve a substep; never loop on it.
@@ -780,7 +817,7 @@ impl Simulation {
                 Ok(next) => {
                     self.state.plant = next;
                     self.state.time = t_next;
-                    end_forces = self.process_events(inputs);
+                    end_forces = self.process_events_at(inputs, events, next_event);
                 }
                 Err(cause) => {
                     let (t_ok, s_ok) = self.last_admissible(&self.state.plant, inputs, t, dt);
