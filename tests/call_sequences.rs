@@ -158,9 +158,7 @@ fn random_call_sequences() {
     // The time-event checks are exact wherever the model knows the next event.
     let exact = call_model::EVENT_CHECKS_EXACT.load(std::sync::atomic::Ordering::Relaxed);
     let either = call_model::EVENT_CHECKS_EITHER.load(std::sync::atomic::Ordering::Relaxed);
-    eprintln!(
-        "time-event checks of SetTime and CompletedIntegratorStep: {exact} exact, {either} either"
-    );
+    eprintln!("time-event checks of CompletedIntegratorStep: {exact} exact, {either} either");
     if cases >= 600 {
         assert!(n >= 100_000, "only {n} calls");
     }

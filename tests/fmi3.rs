@@ -809,8 +809,9 @@ fn threads_are_independent() {
 }
 
 /// The FMI 3.0 Model Exchange face tells a passed time event as the FMI 2.0 face does:
-/// fmi3SetTime past the next sample returns fmi3Warning naming the event time,
-/// once, and fmi3CompletedIntegratorStep asks for event mode until the time is set back.
+/// fmi3SetTime past the next sample returns fmi3OK without a word; the first
+/// fmi3CompletedIntegratorStep past it asks for event mode and returns fmi3Warning naming the
+/// event time, once; later ones ask with fmi3OK and no log, until the time is set back.
 #[test]
 fn a_passed_time_event_is_told_when_it_happens() {
     let b = Fmu3::started(true, &[], &[], true);
@@ -819,27 +820,20 @@ fn a_passed_time_event_is_told_when_it_happens() {
     let te = next.expect("a next time event");
     assert!((te - 1e-3).abs() < 1e-15, "next event {te}");
     assert_eq!(unsafe { fmi3EnterContinuousTimeMode(b.c) }, Status::Ok);
-    let completed = || {
+    let completed = |want: Status| {
         let (mut e, mut t) = (7u8, 7u8);
         assert_eq!(
             unsafe { fmi3CompletedIntegratorStep(b.c, 1, &mut e, &mut t) },
-            Status::Ok
+            want
         );
         assert_eq!(t, 0);
         e
     };
     let x = fmi3_states(&b);
     assert_eq!(unsafe { fmi3SetTime(b.c, te) }, Status::Ok);
-    assert_eq!(completed(), 0);
+    assert_eq!(completed(Status::Ok), 0);
     let n = b.messages().len();
-    assert_eq!(unsafe { fmi3SetTime(b.c, 1.5e-3) }, Status::Warning);
-    let log = b.log.lock().unwrap()[n..].to_vec();
-    assert_eq!(log.len(), 1, "{log:?}");
-    assert_eq!(log[0].0, Status::Warning);
-    assert!(
-        log[0].2.contains("fmi3SetTime") && log[0].2.contains("time event at 0.001 s"),
-        "{log:?}"
-    );
+    assert_eq!(unsafe { fmi3SetTime(b.c, 1.5e-3) }, Status::Ok);
     let mut d = [0.0; 8];
     unsafe {
         assert_eq!(fmi3SetContinuousStates(b.c, x.as_ptr(), 8), Status::Ok);
@@ -848,11 +842,21 @@ fn a_passed_time_event_is_told_when_it_happens() {
             Status::Ok
         );
     }
-    assert_eq!(completed(), 1);
+    assert_eq!(b.messages().len(), n, "SetTime past the event says nothing");
+    assert_eq!(completed(Status::Warning), 1);
+    let log = b.log.lock().unwrap()[n..].to_vec();
+    assert_eq!(log.len(), 1, "{log:?}");
+    assert_eq!(log[0].0, Status::Warning);
+    assert!(
+        log[0].2.contains("fmi3CompletedIntegratorStep")
+            && log[0].2.contains("time event at 0.001 s")
+            && log[0].2.contains("time = 0.0015 s"),
+        "{log:?}"
+    );
     let n = b.messages().len();
     assert_eq!(unsafe { fmi3SetTime(b.c, 1.6e-3) }, Status::Ok);
+    assert_eq!(completed(Status::Ok), 1);
     assert_eq!(b.messages().len(), n);
-    assert_eq!(completed(), 1);
     assert_eq!(unsafe { fmi3SetTime(b.c, te) }, Status::Ok);
-    assert_eq!(completed(), 0);
+    assert_eq!(completed(Status::Ok), 0);
 }

@@ -56,10 +56,12 @@ fn event_checks() -> (usize, usize) {
 }
 
 /// Model Exchange times set before, at and past the next time event (the fuzz seed
-/// `fmi3_call_sequence/time_events`): fmi3SetTime warns exactly at the first time past the
-/// event, fmi3CompletedIntegratorStep asks for event mode exactly past it, through an FMU
-/// state and without the first event update (initialization took the samples at the start,
-/// the next event is at 1 ms). The model knows the event at each of these calls.
+/// `fmi3_call_sequence/time_events`): fmi3SetTime is fmi3OK past the event too;
+/// fmi3CompletedIntegratorStep asks for event mode exactly past it and warns exactly at the
+/// first completed step past it (again after an FMU state is restored, and for the next
+/// event), through an FMU state and without the first event update (initialization took the
+/// samples at the start, the next event is at 1 ms). The model knows the event at each of
+/// these calls.
 #[test]
 fn set_time_and_completed_integrator_step_follow_the_next_time_event() {
     use Op::*;
@@ -83,6 +85,7 @@ fn set_time_and_completed_integrator_step_follow_the_next_time_event() {
         Completed,
         SetTimeTo(1.5e-3),
         Completed,
+        Completed,
         SetTimeTo(1.7e-3),
         RestoreState,
         SetTimeTo(1.2e-3),
@@ -103,12 +106,13 @@ fn set_time_and_completed_integrator_step_follow_the_next_time_event() {
     let references = References::new();
     run_sequence(&ops, Some(&references)).unwrap_or_else(|e| panic!("{e}"));
     let (exact, either) = event_checks();
-    // Exact, each SetTimeTo and Completed but four: the time set to the event at 1 ms, the
-    // Completed there, and the two times set from or to it (within 1e-9 s of the event the
-    // FMU may take a time on either side: either).
+    // Two per Completed (its status and enterEventMode), exact but three: the two of the
+    // Completed at the event at 1 ms (within 1e-9 s of the event the FMU may take a time on
+    // either side: either) and the status of the next one past it (the FMU may have told the
+    // event already at 1 ms).
     assert_eq!(
         (exact - exact0, either - either0),
-        (13, 4),
+        (13, 3),
         "exact and either checks"
     );
 }

@@ -336,8 +336,9 @@ fn a_model_exchange_state_past_a_missed_event_round_trips() {
         assert_eq!(fmi2ExitInitializationMode(c), Status::Ok);
         let mut info = std::mem::zeroed();
         assert_eq!(fmi2NewDiscreteStates(c, &mut info), Status::Ok);
-        // Past the pending time event at 1 ms: told at once with a warning.
-        assert_eq!(fmi2SetTime(c, 0.007812619211108568), Status::Warning);
+        // Past the pending time event at 1 ms: taken without a word (told only by
+        // fmi2CompletedIntegratorStep).
+        assert_eq!(fmi2SetTime(c, 0.007812619211108568), Status::Ok);
     };
     let guid = model_description::guid();
     let (a, log_a, _cb_a) = Fmu::instantiate_with(guid, FMI2_MODEL_EXCHANGE, false);

@@ -590,11 +590,13 @@ fn threads_give_the_sequential_results() {
     }
 }
 
-/// A time event the integrator steps over is told at once: with the next
-/// sample at 1 ms, fmi2SetTime(1.5 ms) returns fmi2Warning with a message naming the event
-/// time, once; fmi2CompletedIntegratorStep then asks for event mode; the update there is still
-/// refused (the standard's duty of the master), and setting the time back to the event lets the
-/// run go on. Setting the time exactly to the event is no warning and asks for nothing.
+/// A time event the integrator steps over is told when it accepts the step: with the next
+/// sample at 1 ms, fmi2SetTime(1.5 ms) returns fmi2OK without a word (an interpolating
+/// integrator such as CVODE evaluates there and sets the time back); the first
+/// fmi2CompletedIntegratorStep past the event asks for event mode and returns fmi2Warning with
+/// a message naming the event time and the time, once; later ones ask with fmi2OK and no log.
+/// The update there is still refused, and setting the time back to the event lets the run go
+/// on. Back before the event, passing it again is told again.
 #[test]
 fn a_passed_time_event_is_told_when_it_happens() {
     let m = Me::started(&[], &[], &[]);
@@ -603,11 +605,11 @@ fn a_passed_time_event_is_told_when_it_happens() {
     let te = info.next_event_time;
     assert!((te - 1e-3).abs() < 1e-15, "next event {te}");
     unsafe { assert_eq!(fmi2EnterContinuousTimeMode(m.c), Status::Ok) };
-    let completed = || {
+    let completed = |want: Status| {
         let (mut e, mut t) = (7, 7);
         assert_eq!(
             unsafe { fmi2CompletedIntegratorStep(m.c, 1, &mut e, &mut t) },
-            Status::Ok
+            want
         );
         assert_eq!(t, 0);
         e
@@ -615,36 +617,47 @@ fn a_passed_time_event_is_told_when_it_happens() {
     let x = m.states();
     // Exactly at the event: nothing to tell, no event mode asked for by the FMU.
     unsafe { assert_eq!(fmi2SetTime(m.c, te), Status::Ok) };
-    assert_eq!(completed(), 0);
+    assert_eq!(completed(Status::Ok), 0);
     let n = m.messages().len();
-    unsafe { assert_eq!(fmi2SetTime(m.c, 1.5e-3), Status::Warning) };
+    unsafe { assert_eq!(fmi2SetTime(m.c, 1.5e-3), Status::Ok) };
+    m.set_states(&x);
+    assert!(m.derivatives().iter().all(|d| d.is_finite()));
+    assert_eq!(m.messages().len(), n, "SetTime past the event says nothing");
+    assert_eq!(completed(Status::Warning), 1);
     let told = m.messages()[n..].to_vec();
     assert_eq!(told.len(), 1, "{told:?}");
     assert!(
-        told[0].contains("fmi2SetTime") && told[0].contains("time event at 0.001 s"),
+        told[0].contains("fmi2CompletedIntegratorStep")
+            && told[0].contains("time event at 0.001 s")
+            && told[0].contains("time = 0.0015 s"),
         "{told:?}"
     );
     assert_eq!(
         m.log.lock().unwrap().last().unwrap().0,
         Status::Warning as i32
     );
-    m.set_states(&x);
-    assert!(m.derivatives().iter().all(|d| d.is_finite()));
-    assert_eq!(completed(), 1);
-    // Told once: a later time past the same event says nothing more, and still asks.
+    // Told once: a later step past the same event says nothing more, and still asks.
     let n = m.messages().len();
     unsafe { assert_eq!(fmi2SetTime(m.c, 1.6e-3), Status::Ok) };
+    assert_eq!(completed(Status::Ok), 1);
     assert_eq!(m.messages().len(), n);
-    assert_eq!(completed(), 1);
     // The update past the event is refused as before, naming the event.
     unsafe { assert_eq!(fmi2EnterEventMode(m.c), Status::Ok) };
     let mut info = EventInfo::default();
     unsafe { assert_eq!(fmi2NewDiscreteStates(m.c, &mut info), Status::Error) };
     assert!(m.last_message().contains("0.001 s"), "{}", m.last_message());
+    unsafe { assert_eq!(fmi2EnterContinuousTimeMode(m.c), Status::Ok) };
+    // Back before the event and past it again: told again, once.
+    unsafe { assert_eq!(fmi2SetTime(m.c, 0.5e-3), Status::Ok) };
+    assert_eq!(completed(Status::Ok), 0);
+    unsafe { assert_eq!(fmi2SetTime(m.c, 1.5e-3), Status::Ok) };
+    assert_eq!(completed(Status::Warning), 1);
+    assert_eq!(completed(Status::Ok), 1);
     // Back to the event: the update succeeds and the next event lies ahead.
     unsafe { assert_eq!(fmi2SetTime(m.c, te), Status::Ok) };
+    unsafe { assert_eq!(fmi2EnterEventMode(m.c), Status::Ok) };
     let info = m.event();
     assert!(info.next_event_time > te);
     unsafe { assert_eq!(fmi2EnterContinuousTimeMode(m.c), Status::Ok) };
-    assert_eq!(completed(), 0);
+    assert_eq!(completed(Status::Ok), 0);
 }

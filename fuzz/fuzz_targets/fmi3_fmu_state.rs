@@ -17,7 +17,8 @@
 //! (to rounding) or end the run inside it (terminateSimulation, lastSuccessfulTime in the
 //! step, the next step refused); Model Exchange explicit Euler steps (states, derivatives,
 //! time, fmi3CompletedIntegratorStep, event iteration when asked) return fmi3OK or fmi3Discard
-//! (derivatives beyond the mechanism); every output stays finite, |delta| < d, the
+//! (derivatives beyond the mechanism), or fmi3Warning from the first completed step past a
+//! missed time event; every output stays finite, |delta| < d, the
 //! parameters as they were; and a second instance restored from the same state runs
 //! bit-identically. No handle is left behind.
 #![no_main]
@@ -214,24 +215,26 @@ fn run_me(
         if !x.iter().all(|v| v.is_finite()) {
             return;
         }
+        // Past the event too (a state saved past it): taken without a word.
         let st = unsafe { fmi3SetTime(c, target) };
-        match next_event {
-            // Up to the event: no word. Past it (a state saved past it): told with a warning.
-            Some(te) if target <= te => assert_eq!(st, Status::Ok, "setTime to {target}"),
-            Some(_) => assert_eq!(st, Status::Warning, "setTime past the event"),
-            // Not known (the update was refused: saved past a missed event).
-            None => assert!(
-                matches!(st, Status::Ok | Status::Warning),
-                "setTime: {st:?}"
-            ),
-        }
+        assert_eq!(st, Status::Ok, "setTime to {target}");
         assert_eq!(
             unsafe { fmi3SetContinuousStates(c, x.as_ptr(), N_STATES) },
             Status::Ok
         );
         let (mut enter, mut term) = (7u8, 7u8);
         let s = unsafe { fmi3CompletedIntegratorStep(c, 1, &mut enter, &mut term) };
-        assert_eq!(s, Status::Ok, "completedIntegratorStep");
+        match next_event {
+            // Up to the event: no word. Past it (a state saved past it): told with a warning,
+            // the first (and here only) completed step past it.
+            Some(te) if target <= te => assert_eq!(s, Status::Ok, "completedIntegratorStep"),
+            Some(_) => assert_eq!(s, Status::Warning, "completedIntegratorStep past the event"),
+            // Not known (the update was refused: saved past a missed event).
+            None => assert!(
+                matches!(s, Status::Ok | Status::Warning),
+                "completedIntegratorStep: {s:?}"
+            ),
+        }
         assert!(enter <= 1 && term <= 1);
         let (gs, _) = get(c, outputs);
         assert!(

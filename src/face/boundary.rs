@@ -416,9 +416,11 @@ pub unsafe fn debug_logging<I: Boundary>(
 }
 
 /// Completed integrator step (Model Exchange): this FMU has no step events and never ends a
-/// run here, so terminateSimulation is false; enterEventMode is true only when the time has
-/// passed the next time event without an event update at it (told by set time), so that the
-/// integrator learns it at once.
+/// run here, so terminateSimulation is false; enterEventMode is true exactly when the time
+/// has passed the next time event without an event update at it. The integrator accepted a
+/// step over the event: the first such call for an event logs a warning naming the event
+/// and the time, and returns Warning; later calls past the same event ask for event mode
+/// with OK and no log (docs/model-exchange.md).
 ///
 /// # Safety
 /// Non-NULL pointers point to the importer's booleans.
@@ -431,13 +433,28 @@ pub unsafe fn completed_integrator_step<I: Boundary, B: From<bool>>(
     if enter_event_mode.is_null() || terminate_simulation.is_null() {
         return null_arg(inst, f, "enterEventMode or terminateSimulation");
     }
-    let passed = inst.model().passed_event().is_some();
+    let passed = inst.model().passed_event();
     // SAFETY: non-NULL pointers to the importer's booleans.
     unsafe {
-        *enter_event_mode = B::from(passed);
+        *enter_event_mode = B::from(passed.is_some());
         *terminate_simulation = B::from(false);
     }
-    I::F::OK
+    match passed {
+        Some(event) if inst.core().told_event != Some(event) => {
+            inst.core_mut().told_event = Some(event);
+            let t = inst.model().time();
+            inst.log(
+                I::F::WARNING,
+                Category::Warning,
+                &format!(
+                    "{}: time = {t} s is past the time event at {event} s (the next event time), which was not handled: the sampled outputs stay at their values before it. enterEventMode is true, but the discrete states can be updated only at {event} s (NewDiscreteStates past it is refused), so set the time and the states back to {event} s (integrate to each next event time)",
+                    f.name()
+                ),
+            );
+            I::F::WARNING
+        }
+        _ => I::F::OK,
+    }
 }
 
 /// A handle that is not a live state of this face.

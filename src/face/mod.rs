@@ -260,6 +260,10 @@ pub struct Core<F: Face> {
     log_enabled: [bool; 5],
     /// Unique in the process: owner of the FMU states this instance creates.
     id: u64,
+    /// The passed time event CompletedIntegratorStep has warned about (Model Exchange):
+    /// told once per event, again only after the time went back before it, a reset or a
+    /// restored FMU state. Not part of an FMU state.
+    pub told_event: Option<f64>,
 }
 
 impl<F: Face> Core<F> {
@@ -277,6 +281,7 @@ impl<F: Face> Core<F> {
             state,
             log_enabled: [true, true, true, true, logging_on],
             id: next_instance_id(),
+            told_event: None,
         }
     }
 }
@@ -357,6 +362,7 @@ pub trait Boundary {
     /// Set FMU state.
     fn restore(&mut self, snap: &Snapshot<Self::F>) {
         self.core_mut().state = snap.state;
+        self.core_mut().told_event = None;
         self.model_mut().clone_from(&snap.model);
     }
 
@@ -508,25 +514,15 @@ pub trait Boundary {
 
     // ---- Model Exchange, the same in every face ----
 
-    /// Set time: the integrator's time. The first time set past the next time event (a
-    /// sample or tick the integrator did not stop at) is told at once, as a warning naming
-    /// the event: the standard leaves stopping there to the master, but an integrator that
-    /// steps over it should learn so now, not at the next event update.
+    /// Set time: the integrator's time. A time past the next time event is taken without a
+    /// word: interpolating integrators (CVODE) evaluate past an event and then set the time
+    /// back to it, so only [`completed_integrator_step`](boundary::completed_integrator_step),
+    /// the call that accepts a step, tells a passed event. A time back before the event
+    /// lets the next passing of it be told again.
     fn set_time(&mut self, f: <Self::F as Face>::Func, t: f64) -> <Self::F as Face>::Status {
-        let before = self.model().passed_event();
         let r = self.model_mut().set_time(t);
-        if r.is_ok() {
-            if let Some(event) = self.model().passed_event().filter(|&e| before != Some(e)) {
-                self.log(
-                    Self::F::WARNING,
-                    Category::Warning,
-                    &format!(
-                        "{}: time = {t} s is past the time event at {event} s (the next event time), which was not handled: the sampled outputs stay at their values before it. CompletedIntegratorStep now asks for event mode; the discrete states can be updated only at {event} s, so set the time and the states back to {event} s (integrate to each next event time)",
-                        f.name()
-                    ),
-                );
-                return Self::F::WARNING;
-            }
+        if r.is_ok() && self.model().passed_event().is_none() {
+            self.core_mut().told_event = None;
         }
         self.status(f, r)
     }
@@ -611,6 +607,7 @@ pub trait Boundary {
     /// Reset: back to the state right after instantiation.
     fn reset(&mut self) -> <Self::F as Face>::Status {
         self.core_mut().state = Self::F::INSTANTIATED;
+        self.core_mut().told_event = None;
         self.model_mut().reset();
         Self::F::OK
     }

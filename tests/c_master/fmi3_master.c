@@ -541,16 +541,17 @@ static void me_events(void) {
     check(R_EVENTS, x->env.warnings == 0, "%d warnings: %s", x->env.warnings, x->env.last);
     release(x);
 
-    /* The time event stepped over is told at once. */
+    /* The time event stepped over is told when the step is accepted: fmi3SetTime past it is
+     * silent; the first fmi3CompletedIntegratorStep past it warns, once, and asks for event mode. */
     x = instantiate(1, 0);
     start(x, 1, 0, &next);
     double past = 1.5 * next;
-    char want[64];
+    char want[64], now_s[64];
     snprintf(want, sizeof want, "%g s", next);
+    snprintf(now_s, sizeof now_s, "time = %g", past);
     int before = x->env.messages;
     fmi3Status s = fmi.SetTime(x->c, past);
-    check(R_MISSED, s == fmi3Warning && x->env.messages == before + 1 && x->env.last_status == fmi3Warning &&
-                        strstr(x->env.last, want),
+    check(R_MISSED, s == fmi3OK && x->env.messages == before,
           "fmi3SetTime(%g) past the event at %g: status %d, %d messages, last \"%s\"", past, next, s,
           x->env.messages - before, x->env.last);
     double st[64], d[64];
@@ -560,10 +561,17 @@ static void me_events(void) {
           "the states and derivatives past the event");
     fmi3Boolean enter = 7, tsim = 7;
     s = fmi.CompletedIntegratorStep(x->c, fmi3True, &enter, &tsim);
-    check(R_MISSED, s == fmi3OK && enter && !tsim, "CompletedIntegratorStep past the event: %d, enter %d, terminate %d",
-          s, enter, tsim);
+    check(R_MISSED,
+          s == fmi3Warning && enter && !tsim && x->env.messages == before + 1 && x->env.last_status == fmi3Warning &&
+              strstr(x->env.last, want) && strstr(x->env.last, now_s),
+          "CompletedIntegratorStep past the event at %g: %d, enter %d, terminate %d, %d messages, last \"%s\"", next,
+          s, enter, tsim, x->env.messages - before, x->env.last);
     before = x->env.messages;
-    check(R_MISSED, fmi.SetTime(x->c, past + 1e-5) == fmi3OK && x->env.messages == before, "told twice");
+    check(R_MISSED, fmi.SetTime(x->c, past + 1e-5) == fmi3OK && x->env.messages == before, "SetTime again");
+    enter = 7;
+    s = fmi.CompletedIntegratorStep(x->c, fmi3True, &enter, &tsim);
+    check(R_MISSED, s == fmi3OK && enter && x->env.messages == before,
+          "told twice: CompletedIntegratorStep %d, enter %d, %d more messages", s, enter, x->env.messages - before);
     check(R_MISSED, fmi.SetTime(x->c, next) == fmi3OK, "back to the event");
     s = fmi.CompletedIntegratorStep(x->c, fmi3True, &enter, &tsim);
     check(R_MISSED, s == fmi3OK && !enter, "at the event: enterEventMode %d", enter);
@@ -687,9 +695,9 @@ int main(int argc, char **argv) {
                                "a further step is refused, fmi3Terminate allowed (4.2.3)");
     R_EVENTS = rule("F311", "Model Exchange time events: fmi3UpdateDiscreteStates gives the next event after the "
                             "current time, the sampled output holds between events and changes at them, no warning (3.2)");
-    R_MISSED = rule("F312", "a time event stepped over is told at once: fmi3SetTime past it returns fmi3Warning naming "
-                            "the event time, once; fmi3CompletedIntegratorStep asks for event mode until the time is "
-                            "set back (3.2)");
+    R_MISSED = rule("F312", "a time event stepped over is told when the step is accepted: fmi3SetTime past it is "
+                            "silent; the first fmi3CompletedIntegratorStep past it returns fmi3Warning naming the event "
+                            "time and the time, once, and it asks for event mode until the time is set back (3.2)");
     R_STROKE_ME = rule("F313", "the stroke end is a state event: indicators positive inside, one changes sign, the "
                                "update there returns terminateSimulation = true (3.1, 3.2)");
     R_FMU_STATE = rule("F314", "canGetAndSetFMUState / canSerializeFMUState of each interface: a state set back (or "

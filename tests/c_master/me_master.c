@@ -355,30 +355,44 @@ static void me_time_events(void) {
           x->env.last);
     release(x);
 
-    /* A time event stepped over is told at once. */
+    /* A time event stepped over is told when the step is accepted: fmi2SetTime past it is
+     * silent (an interpolating integrator evaluates there and sets the time back); the first
+     * fmi2CompletedIntegratorStep past it warns, once, and asks for event mode. */
     x = instantiate("missed", 0);
     start(x, 0, &info);
     double te = info.nextEventTime, past = te + 0.5 * te;
     fmi2Boolean enter = 7, term = 7;
     int before = x->env.messages;
     fmi2Status s = fmi.SetTime(x->c, past);
-    char want[64];
+    char want[64], now_s[64];
     snprintf(want, sizeof want, "%g s", te);
-    check(R_MISSED, s == fmi2Warning, "fmi2SetTime(%g) past the event at %g: status %d", past, te, s);
-    check(R_MISSED, x->env.messages == before + 1 && x->env.last_status == fmi2Warning && strstr(x->env.last, want),
-          "fmi2SetTime past the event at %g: %d messages, last (status %d) \"%s\"", te, x->env.messages - before,
-          x->env.last_status, x->env.last);
+    snprintf(now_s, sizeof now_s, "time = %g", past);
+    check(R_MISSED, s == fmi2OK && x->env.messages == before,
+          "fmi2SetTime(%g) past the event at %g: status %d, %d messages, last \"%s\"", past, te, s,
+          x->env.messages - before, x->env.last);
     double st[64], d[64];
     fmi.GetContinuousStates(x->c, st, (size_t)nx);
     check(R_MISSED, fmi.SetContinuousStates(x->c, st, (size_t)nx) == fmi2OK, "SetContinuousStates past the event");
     check(R_MISSED, fmi.GetDerivatives(x->c, d, (size_t)nx) == fmi2OK, "GetDerivatives past the event");
+    check(R_MISSED, x->env.messages == before, "%d messages past the event before the step was completed",
+          x->env.messages - before);
     s = fmi.CompletedIntegratorStep(x->c, fmi2True, &enter, &term);
-    check(R_MISSED, s == fmi2OK && enter == fmi2True && term == fmi2False,
+    check(R_MISSED, s == fmi2Warning && enter == fmi2True && term == fmi2False,
           "CompletedIntegratorStep past the event: status %d, enterEventMode %d, terminateSimulation %d", s, enter,
           term);
+    check(R_MISSED,
+          x->env.messages == before + 1 && x->env.last_status == fmi2Warning && strstr(x->env.last, want) &&
+              strstr(x->env.last, now_s),
+          "CompletedIntegratorStep past the event at %g: %d messages, last (status %d) \"%s\"", te,
+          x->env.messages - before, x->env.last_status, x->env.last);
     before = x->env.messages;
     s = fmi.SetTime(x->c, past + 1e-5);
-    check(R_MISSED, s == fmi2OK && x->env.messages == before, "told twice: status %d, %d more messages", s,
+    check(R_MISSED, s == fmi2OK && x->env.messages == before, "SetTime again: status %d, %d more messages", s,
+          x->env.messages - before);
+    enter = 7;
+    s = fmi.CompletedIntegratorStep(x->c, fmi2True, &enter, &term);
+    check(R_MISSED, s == fmi2OK && enter == fmi2True && x->env.messages == before,
+          "told twice: CompletedIntegratorStep status %d, enterEventMode %d, %d more messages", s, enter,
           x->env.messages - before);
     fmi.EnterEventMode(x->c);
     check(R_MISSED, fmi.NewDiscreteStates(x->c, &info) == fmi2Error, "an event update past the event accepted");
@@ -661,9 +675,10 @@ int main(int argc, char **argv) {
                                "events inside the stroke, NULL flags refused (3.2.2)");
     R_TIME_EVENTS = rule("ME06", "time events honoured: integrated to each nextEventTime exactly, discrete outputs "
                                  "hold between events and change at them, no warning (3.1, 3.2.2)");
-    R_MISSED = rule("ME07", "a time event stepped over is told at once: fmi2SetTime past it returns fmi2Warning with a "
-                            "message naming the event time, once; fmi2CompletedIntegratorStep asks for event mode; the "
-                            "update past it is refused, at it accepted (3.2.2, 2.1.3)");
+    R_MISSED = rule("ME07", "a time event stepped over is told when the step is accepted: fmi2SetTime past it is "
+                            "silent; the first fmi2CompletedIntegratorStep past it asks for event mode and returns "
+                            "fmi2Warning with a message naming the event time and the time, once; the update past it "
+                            "is refused, at it accepted (3.2.2, 2.1.3)");
     R_ARGS = rule("ME08", "states, derivatives, nominals, event indicators: NaN or infinite states, a wrong nx or nz "
                           "and NULL are refused with fmi2Error and change nothing; the values are finite (3.2.2, 2.1.3)");
     R_STATE_EVENT = rule("ME09", "the stroke end is a state event: the indicators are positive inside, one changes "

@@ -235,6 +235,11 @@ pub struct Inst {
     /// by the importer leave the clocks where they are, and an operation on one instance
     /// never changes the other's.
     next_event: Option<f64>,
+    /// Whether fmi2CompletedIntegratorStep has warned about the passed next time event
+    /// (None: not known, the time came within 1e-9 s of it): false on a new instance, Reset,
+    /// ExitInitializationMode, a restored FMU state, a new next event, and a time set before
+    /// the event; true after a completed step past it.
+    told: Option<bool>,
     /// A DEController instance.
     ctl: bool,
 }
@@ -417,6 +422,7 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                     t0: 0.0,
                     me,
                     next_event: None,
+                    told: Some(false),
                     ctl,
                 });
             }
@@ -480,6 +486,7 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                 };
                 x.t = x.t0;
                 x.next_event = if x.me { first_event(c, x.t0) } else { None };
+                x.told = Some(false);
             }
         }
         Op::Terminate(i) => {
@@ -499,6 +506,7 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                 x.state = State::Instantiated;
                 x.t0 = 0.0;
                 x.next_event = None;
+                x.told = Some(false);
             }
         }
         Op::SetReal(i, ref vals, a) => {
@@ -766,6 +774,7 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                     x.t = h.t;
                     x.t0 = h.t0;
                     x.next_event = h.next_event;
+                    x.told = Some(false);
                 }
                 _ => ensure_eq!(s, Status::Error),
             }
@@ -945,9 +954,12 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
             if ok && !skipped {
                 ensure_eq!(s, Status::Ok);
                 let x = w.inst[i].as_mut().unwrap();
-                x.next_event = (info.terminate_simulation == 0
-                    && info.next_event_time_defined == 1)
+                let next = (info.terminate_simulation == 0 && info.next_event_time_defined == 1)
                     .then_some(info.next_event_time);
+                if next != x.next_event {
+                    x.told = Some(false);
+                }
+                x.next_event = next;
                 ensure_eq!(info.new_discrete_states_needed, 0);
                 ensure_eq!(info.values_of_continuous_states_changed, 0);
                 let t = w.inst[i].as_ref().unwrap().t;
@@ -987,18 +999,39 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                 "completedIntegratorStep",
             )?;
             if ok {
-                ensure_eq!((s, t), (Status::Ok, 0));
+                ensure_eq!(t, 0);
                 // Event mode is asked for exactly when the time has passed the next time
-                // event; no step events otherwise.
-                let x = w.inst[i].as_ref().unwrap();
-                event_check(past(x.t, x.next_event).is_some());
-                match past(x.t, x.next_event) {
+                // event; no step events otherwise. The first step past an event is told
+                // with fmi2Warning, once; later ones are fmi2OK.
+                let x = w.inst[i].as_mut().unwrap();
+                let p = past(x.t, x.next_event);
+                event_check(p.is_some());
+                match p {
                     Some(passed) => {
-                        ensure_eq!(e, passed as i32, "t = {} next {:?}", x.t, x.next_event)
+                        ensure_eq!(e, passed as i32, "t = {} next {:?}", x.t, x.next_event);
+                        let warn = passed && x.told != Some(true);
+                        if x.told.is_some() || !passed {
+                            ensure_eq!(
+                                s == Status::Warning,
+                                warn,
+                                "completedIntegratorStep t = {} next {:?} told {:?}",
+                                x.t,
+                                x.next_event,
+                                x.told
+                            );
+                        }
+                        ensure!(s == Status::Ok || s == Status::Warning);
+                        if passed {
+                            x.told = Some(true);
+                        }
                     }
                     // Within 1e-9 s of the event (the FMU's own tolerance is relative to
                     // solver.max_step), or no event (the run ended): either.
-                    None => ensure!(e == 0 || e == 1),
+                    None => {
+                        ensure!(e == 0 || e == 1);
+                        ensure!(s == Status::Ok || s == Status::Warning);
+                        x.told = None;
+                    }
                 }
             }
         }
@@ -1008,25 +1041,15 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
             if ok {
                 let x = w.inst[i].as_ref().unwrap();
                 let valid = t.is_finite() && t >= x.t0;
-                ensure_eq!(
-                    s == Status::Ok || s == Status::Warning,
-                    valid,
-                    "setTime {}",
-                    t
-                );
-                // A warning exactly when this call passes the next time event.
+                // Taken without a word, past the next time event too (told by
+                // fmi2CompletedIntegratorStep); a time before the event lets it be told again.
+                ensure_eq!(s == Status::Ok, valid, "setTime {}", t);
                 if valid {
-                    let known = (past(x.t, x.next_event), past(t, x.next_event));
-                    event_check(matches!(known, (Some(_), Some(_))));
-                    if let (Some(before), Some(now)) = known {
-                        ensure_eq!(
-                            s == Status::Warning,
-                            now && !before,
-                            "setTime {} from {} next {:?}",
-                            t,
-                            x.t,
-                            x.next_event
-                        );
+                    let x = w.inst[i].as_mut().unwrap();
+                    match past(t, x.next_event) {
+                        Some(true) => {}
+                        Some(false) => x.told = Some(false),
+                        None => x.told = None,
                     }
                 }
             }

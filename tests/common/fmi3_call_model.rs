@@ -217,6 +217,11 @@ pub struct Mark {
     /// of the mark; nothing else moves it (values, states and the time leave the clocks where
     /// they are).
     pub next_event: Option<f64>,
+    /// Model Exchange: whether fmi3CompletedIntegratorStep has warned about the passed next
+    /// time event (None: not known, the time came within 1e-9 s of it). False when fresh,
+    /// after fmi3Reset, initialization, a restored FMU state, a new next event and a time
+    /// set before the event; true after a completed step past it.
+    pub told: Option<bool>,
 }
 
 impl Mark {
@@ -227,6 +232,7 @@ impl Mark {
         perturbed: false,
         time: 0.0,
         next_event: None,
+        told: Some(false),
     };
 }
 
@@ -392,6 +398,7 @@ impl Inst {
                     let s = fmi3SetFMUState(c, h);
                     assert_eq!(s, Status::Ok);
                     self.m = m;
+                    self.m.told = Some(false);
                     self.x = None;
                     return Some(s);
                 }
@@ -407,6 +414,7 @@ impl Inst {
                     assert_eq!(fmi3SetFMUState(c, h2), Status::Ok);
                     assert_eq!(fmi3FreeFMUState(c, &mut h2), Status::Ok);
                     self.m = m;
+                    self.m.told = Some(false);
                     self.x = None;
                     *bytes = Some(Serialized {
                         bytes: b,
@@ -525,6 +533,7 @@ impl Inst {
                     assert_eq!(fmi3FreeFMUState(c, &mut h), Status::Ok);
                     if set == Status::Ok {
                         self.m = g.mark;
+                        self.m.told = Some(false);
                         self.x = None;
                     }
                     set
@@ -684,9 +693,8 @@ fn by_arguments(inst: &Inst, op: &Op) -> Option<bool> {
                 None
             }
         }
-        // From the start time on; fmi3OK, or fmi3Warning when this call passes the next time
-        // event (checked in `World::apply`, which tracks the event).
-        Op::SetTimeTo(t) if t.is_finite() && *t >= 0.0 => None,
+        // From the start time on: fmi3OK, past the next time event too.
+        Op::SetTimeTo(t) if t.is_finite() && *t >= 0.0 => Some(true),
         Op::SetTimeTo(_) => Some(false),
         Op::SetStatesTo(x, a) => {
             Some(matches!(a, Arr::Some) && x.len() == N_STATES && x.iter().all(|v| v.is_finite()))
@@ -707,7 +715,9 @@ fn by_arguments(inst: &Inst, op: &Op) -> Option<bool> {
         }
         Op::DirectionalDerivative(_, _, seed) if !seed.is_finite() => Some(false),
         Op::DirectionalDerivative(..) => None,
-        Op::Completed => Some(true),
+        // fmi3OK, or fmi3Warning the first time past the next time event (checked in
+        // `World::apply`, which tracks the event).
+        Op::Completed => None,
         _ => Some(true),
     }
 }
@@ -772,19 +782,17 @@ impl World {
                     Some(false) if status != Status::Error => {
                         return fail(format!("{what}: {status:?}, expected fmi3Error"))
                     }
-                    None if matches!(op, Op::SetTimeTo(_)) => {
-                        // A warning exactly when this call passes the next time event; either
-                        // where the event is not known or within 1e-9 s of a time.
-                        let Op::SetTimeTo(t) = op else { unreachable!() };
-                        let known = (
-                            past(before.time, before.next_event),
-                            past(*t, before.next_event),
-                        );
-                        event_check(matches!(known, (Some(_), Some(_))));
-                        let want = match known {
-                            (Some(was), Some(now)) => Some(now && !was),
+                    None if matches!(op, Op::Completed) => {
+                        // fmi3Warning exactly on the first completed step past the next time
+                        // event (told once); either where the event is not known, within
+                        // 1e-9 s of the time, or whether it was told is not known.
+                        let passed = past(before.time, before.next_event);
+                        let want = match (passed, before.told) {
+                            (Some(false), _) => Some(false),
+                            (Some(true), Some(told)) => Some(!told),
                             _ => None,
                         };
+                        event_check(want.is_some());
                         let ok = match want {
                             Some(true) => status == Status::Warning,
                             Some(false) => status == Status::Ok,
@@ -792,8 +800,8 @@ impl World {
                         };
                         if !ok {
                             return fail(format!(
-                                "{what}: {status:?} from time {} with the next event {:?}",
-                                before.time, before.next_event
+                                "{what}: {status:?} at time {} with the next event {:?} (told {:?})",
+                                before.time, before.next_event, before.told
                             ));
                         }
                     }
@@ -801,7 +809,7 @@ impl World {
                 }
                 // fmi3CompletedIntegratorStep asks for event mode exactly when the time has
                 // passed the next time event.
-                if matches!(op, Op::Completed) && status == Status::Ok {
+                if matches!(op, Op::Completed) && matches!(status, Status::Ok | Status::Warning) {
                     let passed = past(before.time, before.next_event);
                     event_check(passed.is_some());
                     if let (Some(p), Some(e)) = (passed, inst.enter_event_mode) {
@@ -813,8 +821,9 @@ impl World {
                         }
                     }
                 }
-                // A time set past a time event is told with fmi3Warning and taken as set.
-                let status = if matches!(op, Op::SetTimeTo(_)) && status == Status::Warning {
+                // The first completed step past a time event is told with fmi3Warning, and
+                // accepted.
+                let status = if matches!(op, Op::Completed) && status == Status::Warning {
                     Status::Ok
                 } else {
                     status
@@ -831,19 +840,40 @@ impl World {
                             inst.m.ended = false;
                             inst.m.time = 0.0;
                             inst.m.next_event = None;
+                            inst.m.told = Some(false);
                         }
-                        Op::ExitInit if inst.me => inst.m.next_event = first_event(inst.c),
+                        Op::ExitInit if inst.me => {
+                            inst.m.next_event = first_event(inst.c);
+                            inst.m.told = Some(false);
+                        }
                         Op::UpdateDiscrete => {
-                            inst.m.next_event = match inst.update {
+                            let next = match inst.update {
                                 Some((false, true, next)) => Some(next),
                                 _ => None,
                             };
+                            if next != inst.m.next_event {
+                                inst.m.told = Some(false);
+                            }
+                            inst.m.next_event = next;
                         }
-                        Op::SetTime => inst.m.time = 0.0,
+                        Op::SetTime => {
+                            inst.m.time = 0.0;
+                            inst.m.told = Some(false);
+                        }
                         Op::SetTimeTo(t) => {
                             inst.m.time = *t;
                             inst.m.perturbed = true;
+                            match past(*t, inst.m.next_event) {
+                                Some(true) => {}
+                                Some(false) => inst.m.told = Some(false),
+                                None => inst.m.told = None,
+                            }
                         }
+                        Op::Completed => match past(inst.m.time, inst.m.next_event) {
+                            Some(true) => inst.m.told = Some(true),
+                            Some(false) => {}
+                            None => inst.m.told = None,
+                        },
                         Op::SetFloat64(..) | Op::SetScalar(..) | Op::SetStatesTo(..) => {
                             inst.m.perturbed = true
                         }
@@ -876,7 +906,8 @@ impl World {
     }
 }
 
-/// The time-event checks of accepted fmi3SetTime and fmi3CompletedIntegratorStep calls: held
+/// The time-event checks of accepted fmi3CompletedIntegratorStep calls (status and
+/// enterEventMode): held
 /// to the exact rule (the next event known and not within 1e-9 s), or to "either".
 pub static EVENT_CHECKS_EXACT: std::sync::atomic::AtomicUsize =
     std::sync::atomic::AtomicUsize::new(0);

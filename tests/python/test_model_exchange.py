@@ -110,3 +110,39 @@ def test_fig10_default_run_matches_co_simulation():
     t = cs["time"]
     for flag in ("V1_saturated", "V2_saturated"):
         assert tracking.windows(t, me[flag].astype(bool)) == tracking.windows(t, cs[flag].astype(bool))
+
+
+# Run in a child process: a Python logger callback handed to the FMU here would outlive
+# this test's instance in fmpy's process (a later test crashed in the logger).
+_DEFAULT_ME_RUN = r"""
+import json, sys
+from fmpy import simulate_fmu
+messages, calls = [], []
+def logger(_env, _name, status, _category, message):
+    messages.append((status, message.decode("utf-8", "replace")))
+simulate_fmu(sys.argv[1], fmi_type="ModelExchange", stop_time=0.5, output=["F_int"],
+             logger=logger, fmi_call_logger=calls.append)
+print(json.dumps({"messages": messages, "calls": [c for c in calls
+      if c.startswith(("fmi2SetTime", "fmi2CompletedIntegratorStep"))]}))
+"""
+
+
+def test_default_cvode_run_sets_time_past_events_without_a_warning():
+    """fmpy's default Model Exchange run (CVode, its default tolerance) over the first 0.5 s
+    of the default experiment: CVode evaluates past each time event and interpolates back, so
+    fmi2SetTime past the next event is no warning (fmi2OK, no message); fmpy then sets the
+    time to the event and handles it, so no step past an event is completed either: no
+    "past the time event" message and no warning from fmi2SetTime or
+    fmi2CompletedIntegratorStep."""
+    import json
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-c", _DEFAULT_ME_RUN, FMU], check=True,
+                         capture_output=True, text=True, timeout=60).stdout
+    run = json.loads(out.strip().splitlines()[-1])
+    past = [m for m in run["messages"] if "past the time event" in m[1]]
+    assert past == [], f"{len(past)} messages, the first: {past[:1]}"
+    warned = [c for c in run["calls"] if not c.endswith("-> OK")]
+    assert warned == [], f"{len(warned)} calls not OK, the first: {warned[:1]}"
+    # CVode did evaluate past events: the run reached them (the check is not vacuous).
+    assert sum(c.startswith("fmi2SetTime") for c in run["calls"]) > 500
