@@ -529,22 +529,31 @@ impl Simulation {
         next_event: f64,
     ) -> Option<Forces<f64>> {
         let t = self.state.time;
-        if next_event > t + 1e-9 * self.cfg.max_step {
+        if !self.event_due(next_event, t) {
             return None;
         }
-        let (truth, forces) = self.measured_truth(inputs);
+        let (truth, forces) = self.measured_truth(&self.state.plant, t, inputs);
         self.ctl
             .on_events_at(events, t, truth, inputs.v_cmd, inputs.f_ref);
         forces
     }
 
-    /// What the sensors read at the current time: [delta, F_int], the fields of
+    /// Whether the next sample or tick, at `next_event`, is due at time `t`.
+    #[inline(always)]
+    fn event_due(&self, next_event: f64, t: f64) -> bool {
+        next_event <= t + 1e-9 * self.cfg.max_step
+    }
+
+    /// What the sensors read at state `s` and time `t`: [delta, F_int], the fields of
     /// [`Self::plant_outputs`] without building the rest of them, and the forces of eq 12 they
     /// were computed from (None where the mechanism does not assemble).
     #[inline(always)]
-    fn measured_truth(&self, inputs: &Inputs) -> ([f64; 2], Option<Forces<f64>>) {
-        let s = &self.state.plant;
-        let t = self.state.time;
+    fn measured_truth(
+        &self,
+        s: &PlantState,
+        t: f64,
+        inputs: &Inputs,
+    ) -> ([f64; 2], Option<Forces<f64>>) {
         let f = match self.forces_at(s) {
             Ok(f) => f,
             // As plant_outputs: Outputs::default().
@@ -814,10 +823,28 @@ impl Simulation {
             let full = t_next == grid && (t - (k - 1.0) * h).abs() <= eps;
             let dt = if full { h } else { t_next - t };
             match self.advance(&self.state.plant, inputs, t, dt) {
+                Ok(next) if self.event_due(next_event, t_next) => {
+                    // The sensors sample the state the substep reached. A force there that is
+                    // not finite (an overflow of absurd inputs or parameters, such as
+                    // m delta_ddot in F_int, eq 14) would poison the controller: the run
+                    // stops at the substep's start instead, where every result is valid.
+                    let (truth, forces) = self.measured_truth(&next, t_next, inputs);
+                    if !(truth[0] + truth[1]).is_finite() {
+                        return Err(StepStop::Stroke(StepError {
+                            time: t,
+                            cause: StrokeError::SampleNotFinite { f_int: truth[1] },
+                        }));
+                    }
+                    self.state.plant = next;
+                    self.state.time = t_next;
+                    self.ctl
+                        .on_events_at(events, t_next, truth, inputs.v_cmd, inputs.f_ref);
+                    end_forces = forces;
+                }
                 Ok(next) => {
                     self.state.plant = next;
                     self.state.time = t_next;
-                    end_forces = self.process_events_at(inputs, events, next_event);
+                    end_forces = None;
                 }
                 Err(cause) => {
                     let (t_ok, s_ok) = self.last_admissible(&self.state.plant, inputs, t, dt);

@@ -593,7 +593,7 @@ fn controller_state_with_too_short_reference_period_is_refused() {
 /// on the final code of the round): a state before the run with `V_max = 8.98e157` V (and
 /// `film.t0 = 4.97e25` m, `film.lambda_p = 4.08`: positive, so accepted) initialized, and its
 /// first 1 ms step returned fmi2OK with `F_int = inf`: `V^2` overflows in the Maxwell force
-/// `k_em x V^2` (eq 2) once the driver's voltage is past 1.3e154 V. The same values set through
+/// `x V^2` (eq 2) once the driver's voltage is past about 6.7e154 V (at x = 2d = 0.04 m). The same values set through
 /// fmi2SetReal did the same. The largest Maxwell force, at `V_max` and the far end of the
 /// stroke `x = 2d`, must be finite: ExitInitializationMode refuses, naming V_max and eq 2; just
 /// below the bound the run initializes and steps with finite outputs.
@@ -604,7 +604,7 @@ fn v_max_whose_maxwell_force_overflows_is_refused() {
         ("film.t0", 4.974971532878122e25),
         ("film.lambda_p", 4.083302594045393),
     ];
-    for reals in [&absurd[..], &absurd[..1], &[("V_max", 1.4e154)][..]] {
+    for reals in [&absurd[..], &absurd[..1], &[("V_max", 1e156)][..]] {
         let f = Fmu::new();
         assert_eq!(f.setup(0.0), Status::Ok);
         for (name, x) in reals {
@@ -625,7 +625,7 @@ fn v_max_whose_maxwell_force_overflows_is_refused() {
             "{m}"
         );
     }
-    // Below the bound (V^2 = 1e308 is finite), the run starts and its steps stay finite.
+    // Below the bound (2d V^2 = 4e306 is finite), the run starts and its steps stay finite.
     let f = Fmu::new();
     assert_eq!(f.setup(0.0), Status::Ok);
     assert_eq!(f.set_real("V_max", 1e154), Status::Ok);
@@ -641,15 +641,15 @@ fn v_max_whose_maxwell_force_overflows_is_refused() {
         }
         t += 1e-3;
     }
-    // The finding's input: the state before the run is accepted (its parameters are checked
-    // when the run is built), and the run it would build is refused, naming V_max.
+    // The finding's input: the state, saved in Initialization Mode before the run, is
+    // accepted (its parameters are checked when the run is built), and the run it would
+    // build is refused, naming V_max.
     let f = Fmu::started(&[], &[]);
     assert_eq!(f.step(0.0, 1e-3), Status::Ok);
     let (st, mut s, msg, _) = replay_state(&f, &input("fmu_state", "v_max_maxwell_overflow"));
     assert_eq!(st, Status::Ok, "{msg}");
     assert_eq!(unsafe { fmi2SetFMUstate(f.c, s) }, Status::Ok);
     assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut s) }, Status::Ok);
-    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
     assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, Status::Error);
     assert!(
         f.last_message().contains("V_max = 89832313130615") && f.last_message().contains("eq 2"),
@@ -658,52 +658,117 @@ fn v_max_whose_maxwell_force_overflows_is_refused() {
     );
 }
 
-/// What finding 11 showed beyond V_max: a completed step may produce an output that is not
-/// finite from a finite plant state, where no parameter bound can help, because the inputs
-/// drive it. Position mode with `m = 1e307` kg and an imposed acceleration of 100 m/s^2 (the
-/// second derivative of delta_in, fmi2SetRealInputDerivatives): `F_int = m delta_ddot + ...`
-/// overflows (eq 14), inside the stroke. The step ends as a Discard at its end, naming the
-/// output; every output stays finite (F_int keeps its last value); the state saved there
-/// restores into a new instance.
+/// What finding 11 showed beyond V_max: a step may produce a force that is not finite from a
+/// finite plant state, where no parameter bound can help, because the inputs drive it.
+/// Position mode with `m = 1e307` kg and an imposed acceleration of 100 m/s^2 (the derivative
+/// of delta_dot_in, fmi2SetRealInputDerivatives): `F_int = m delta_ddot + F_act` overflows
+/// (eq 14), inside the stroke.
+/// - A step whose substep ends at a sample (the 1 ms step, sensor.Ts = 1 ms): the sensor would
+///   sample F_int = inf into the controller, whose state could then never be restored. The run
+///   stops at the substep's start, a Discard naming the sample.
+/// - A step that ends between samples (0.5 ms): it reaches its end, where F_int is not
+///   finite; the run ends there, a Discard naming the output, which keeps its last value.
+///
+/// Either way every output stays finite, and the state saved there restores into a new
+/// instance.
 #[test]
-fn a_step_whose_output_overflows_is_discarded_with_finite_outputs() {
-    let f = Fmu::open_loop(&[("m", 1e307)], &[("motion.mode", 2)]);
-    assert_eq!(f.step(0.0, 1e-3), Status::Ok);
-    let before = f.real("F_int");
-    assert!(before.is_finite());
-    let order = 2;
-    let accel = 100.0;
-    let s = unsafe { fmi2SetRealInputDerivatives(f.c, &vr("delta_in"), 1, &order, &accel) };
-    assert_eq!(s, Status::Ok);
-    assert_eq!(f.step(1e-3, 1e-3), Status::Discard, "{:?}", f.messages());
-    let m = f.last_message();
-    assert!(
-        m.contains("F_int = inf")
-            && m.contains("not finite")
-            && m.contains("stopped at t = 0.002 s"),
-        "{m}"
-    );
-    outputs_finite(&f).unwrap_or_else(|e| panic!("after the Discard: {e}"));
-    assert_eq!(f.real("F_int"), before, "F_int keeps its last value");
-    assert!(
-        f.real("delta_ddot") > 99.0,
-        "the finite outputs are written"
-    );
-    let mut t = f64::NAN;
-    assert_eq!(
-        unsafe { fmi2GetRealStatus(f.c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) },
-        Status::Ok
-    );
-    assert_eq!(t, 2e-3);
-    assert_eq!(f.step(2e-3, 1e-3), Status::Error, "doStep in stepFailed");
-    // The state saved after the Discard restores into a new instance.
-    let b = own_state(f.c);
-    let g = Fmu::new();
-    let mut s: Fmi2FmuState = ptr::null_mut();
-    let st =
-        unsafe { fmi2DeSerializeFMUstate(g.c, b.as_ptr() as *const Fmi2Byte, b.len(), &mut s) };
-    assert_eq!(st, Status::Ok, "{:?}", g.messages());
-    assert_eq!(unsafe { fmi2SetFMUstate(g.c, s) }, Status::Ok);
-    assert_eq!(unsafe { fmi2FreeFMUstate(g.c, &mut s) }, Status::Ok);
-    assert_eq!(g.real("F_int"), before);
+fn a_step_whose_force_overflows_is_discarded_with_finite_outputs() {
+    for (h, stop, why) in [
+        (1e-3, 1e-3, "the force sensor would sample F_int = inf"),
+        (
+            5e-4,
+            1.5e-3,
+            "F_int = inf is not finite (it keeps its last value)",
+        ),
+    ] {
+        let f = Fmu::open_loop(&[("m", 1e307)], &[("motion.mode", 2)]);
+        assert_eq!(f.step(0.0, 1e-3), Status::Ok);
+        let before = f.real("F_int");
+        assert!(before.is_finite());
+        let order = 1;
+        let accel = 100.0;
+        let s = unsafe { fmi2SetRealInputDerivatives(f.c, &vr("delta_dot_in"), 1, &order, &accel) };
+        assert_eq!(s, Status::Ok);
+        assert_eq!(
+            f.step(1e-3, h),
+            Status::Discard,
+            "h = {h}: {:?}",
+            f.messages()
+        );
+        let m = f.last_message();
+        assert!(
+            m.contains(why) && m.contains(&format!("stopped at t = {stop} s")),
+            "h = {h}: {m}"
+        );
+        outputs_finite(&f).unwrap_or_else(|e| panic!("h = {h}, after the Discard: {e}"));
+        assert_eq!(
+            f.real("F_int"),
+            before,
+            "h = {h}: F_int keeps its last value"
+        );
+        let mut t = f64::NAN;
+        assert_eq!(
+            unsafe { fmi2GetRealStatus(f.c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) },
+            Status::Ok
+        );
+        assert_eq!(t, stop, "h = {h}");
+        assert_eq!(f.step(t, 1e-3), Status::Error, "doStep in stepFailed");
+        // The state saved after the Discard restores into a new instance.
+        let b = own_state(f.c);
+        let g = Fmu::new();
+        let mut s: Fmi2FmuState = ptr::null_mut();
+        let st =
+            unsafe { fmi2DeSerializeFMUstate(g.c, b.as_ptr() as *const Fmi2Byte, b.len(), &mut s) };
+        assert_eq!(st, Status::Ok, "h = {h}: {:?}", g.messages());
+        assert_eq!(unsafe { fmi2SetFMUstate(g.c, s) }, Status::Ok);
+        assert_eq!(unsafe { fmi2FreeFMUstate(g.c, &mut s) }, Status::Ok);
+        assert_eq!(g.real("F_int"), before);
+    }
+}
+
+/// The profile's counterpart of finding 11: with `m = 1e307` kg, the profile's inertial force
+/// `m A (2 pi f)^2` overflows at A = 0.01 m and f = 10 Hz (3.9e308 N). ExitInitializationMode
+/// refuses it, naming m, the amplitude and the frequency; at f = 1 Hz (3.9e306 N) the run
+/// starts and its steps stay finite.
+#[test]
+fn a_profile_whose_inertial_force_overflows_is_refused() {
+    for (frequency, ok) in [(10.0, false), (1.0, true)] {
+        let f = Fmu::new();
+        assert_eq!(f.setup(0.0), Status::Ok);
+        for (name, x) in [
+            ("m", 1e307),
+            ("motion.amplitude", 0.01),
+            ("motion.frequency", frequency),
+        ] {
+            assert_eq!(f.set_real(name, x), Status::Ok, "{name}");
+        }
+        assert_eq!(f.set_int("motion.mode", 1), Status::Ok);
+        assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
+        let exit = unsafe { fmi2ExitInitializationMode(f.c) };
+        if !ok {
+            assert_eq!(exit, Status::Error, "f = {frequency} Hz initialized");
+            let m = f.last_message();
+            assert!(
+                m.contains(&format!(
+                    "m = {} kg, motion.amplitude = 0.01 m, motion.frequency = 10 Hz",
+                    1e307
+                )) && m.contains("inertial force")
+                    && m.contains("not finite"),
+                "{m}"
+            );
+            continue;
+        }
+        assert_eq!(exit, Status::Ok, "{:?}", f.messages());
+        let mut t = 0.0;
+        for _ in 0..20 {
+            let s = f.step(t, 1e-3);
+            assert!(matches!(s, Status::Ok | Status::Discard), "{s:?}");
+            outputs_finite(&f)
+                .unwrap_or_else(|e| panic!("after a step to {}: {s:?}: {e}", t + 1e-3));
+            if s == Status::Discard {
+                break;
+            }
+            t += 1e-3;
+        }
+    }
 }

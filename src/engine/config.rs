@@ -143,6 +143,29 @@ pub fn validate(cfg: &Config) -> Result<(), ConfigError> {
             k_e,
         })));
     }
+    // Every voltage of a run lies in [0, V_max] and every position in 0 < x < 2 d: the Maxwell
+    // force (eq 2) is largest at V_max and x = 2 d, and must be finite there (x V_max^2
+    // overflows above about 6.7e154 V at the default d; found by fuzzing).
+    let x = 2.0 * p.d;
+    if !film.maxwell_force(x, p.v_max).is_finite() {
+        return Err(ConfigError::MaxwellForce {
+            v_max: p.v_max,
+            k_em: film.k_em,
+            x,
+        });
+    }
+    // The profile's acceleration is at most A (2 pi f)^2 (an amplitude above d leaves the
+    // stroke first): its inertial force in F_int (eq 14) must be finite.
+    let omega = 2.0 * std::f64::consts::PI * cfg.frequency;
+    if cfg.mode == MotionMode::Profile
+        && !(p.m * cfg.amplitude.min(p.d) * omega * omega).is_finite()
+    {
+        return Err(ConfigError::InertialForce {
+            m: p.m,
+            amplitude: cfg.amplitude,
+            frequency: cfg.frequency,
+        });
+    }
     check_reference_period(cfg.control.reference_period)?;
     let crank = SliderCrank::new(p);
     if let Err(cause) = crank.check_range(0.0, 2.0 * p.d) {

@@ -181,6 +181,16 @@ pub enum ConfigError {
     /// The film's constants or its forces at rest (eqs 2 and 9) are not finite: the
     /// parameters they are made of (found by fuzzing), with the values.
     FilmForces(Box<FilmForces>),
+    /// The largest Maxwell force, `k_em 2d V_max^2` at the far end of the stroke (eq 2), is
+    /// not finite (found by fuzzing): `V_max`, with the coefficient and the stroke.
+    MaxwellForce { v_max: f64, k_em: f64, x: f64 },
+    /// The profile's largest inertial force, `m A (2 pi f)^2` with `A` at most d (a larger
+    /// amplitude leaves the stroke first), is not finite (eq 14).
+    InertialForce {
+        m: f64,
+        amplitude: f64,
+        frequency: f64,
+    },
 }
 
 /// The film's constants and forces at rest (eqs 2 and 9), and what they are made of.
@@ -237,6 +247,14 @@ impl fmt::Display for ConfigError {
                     e.r_major, e.r_minor, e.d, p.t0, p.lambda_p, p.lambda_r, p.eps_r, p.chi, p.xi, p.yeoh, e.vol, e.k_em, e.f_e, e.k_e
                 )
             }
+            ConfigError::InertialForce { m, amplitude, frequency } => write!(
+                f,
+                "m = {m} kg, motion.amplitude = {amplitude} m, motion.frequency = {frequency} Hz: the profile's largest inertial force m A (2 pi f)^2 (eq 14, A at most d) is not finite"
+            ),
+            ConfigError::MaxwellForce { v_max, k_em, x } => write!(
+                f,
+                "V_max = {v_max} V: the largest Maxwell force k_em x V_max^2 (eq 2, at x = 2 d = {x} m, k_em = {k_em} N/(m V2)) is not finite"
+            ),
         }
     }
 }

@@ -77,7 +77,8 @@ const MAX_SUBSTEPS_PER_CALL: f64 = 1e8;
 /// references (an importer's loop reads a few outputs; a longer list takes two passes).
 const FAST_READ: usize = 8;
 
-/// A step that ended early because the stroke was left.
+/// A step that ended the run with a Discard: early, because the stroke was left, or at its
+/// end, because an output there is not finite.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StrokeStop {
     /// The step [t, end] that was asked for.
@@ -85,7 +86,32 @@ pub struct StrokeStop {
     pub end: f64,
     /// Where the run stopped: every result up to here is valid.
     pub time: f64,
-    pub cause: StrokeError,
+    pub cause: StopCause,
+}
+
+/// Why a step ended the run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StopCause {
+    /// The stroke or the mechanism's range was left, or the plant state became NaN or
+    /// infinite.
+    Stroke(StrokeError),
+    /// The step reached its end with a finite plant state, but output `name` is not finite
+    /// there (`value`): the inputs or parameters are beyond what the model can evaluate (an
+    /// overflow of `m delta_ddot` in F_int, eq 14, found by fuzzing). It keeps its last value.
+    OutputNotFinite { name: &'static str, value: f64 },
+}
+
+impl std::fmt::Display for StopCause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopCause::Stroke(e) => e.fmt(f),
+            StopCause::OutputNotFinite { name, value } => write!(
+                f,
+                "{name} = {value} is not finite (it keeps its last value): the inputs or \
+                 parameters are beyond what the model can evaluate"
+            ),
+        }
+    }
 }
 
 /// The outcome of a Model Exchange event update.
@@ -527,25 +553,40 @@ impl Model {
         }
         let inputs = inputs_of(&self.values, &self.derivs, now);
         let result = sim.step_to(t + h, &inputs);
-        // The outputs at the end of the step, from the inputs the step integrated. A step
-        // that stopped early writes each output that is finite at the time it stopped; one
-        // that is not (an overflow of absurd inputs or parameters, such as an infinite
-        // acceleration (F_ext_in - F_act) / m) keeps its last value: none of the run's
-        // results is ever infinite, and a state saved there restores.
-        match &result {
+        // The outputs at the end of the step, from the inputs the step integrated. Each
+        // output that is finite is written; one that is not (an overflow of absurd inputs or
+        // parameters, such as an infinite acceleration (F_ext_in - F_act) / m, or m delta_ddot
+        // in F_int) keeps its last value: none of the run's results is ever infinite, and a
+        // state saved there restores. A completed step with such an output ends the run.
+        let written = match &result {
             Ok(forces) => write_step_outputs(&mut self.values, sim, &inputs, *forces),
-            Err(_) => write_stopped_step_outputs(&mut self.values, sim, &inputs),
-        }
+            Err(_) => {
+                write_stopped_step_outputs(&mut self.values, sim, &inputs);
+                Ok(())
+            }
+        };
+        let end_time = sim.time();
         self.clear_derivatives();
         match result {
-            Ok(_) => Ok(None),
+            Ok(_) => match written {
+                Ok(()) => Ok(None),
+                Err((name, value)) => {
+                    self.failed = true;
+                    Ok(Some(StrokeStop {
+                        t,
+                        end: t + h,
+                        time: end_time,
+                        cause: StopCause::OutputNotFinite { name, value },
+                    }))
+                }
+            },
             Err(StepStop::Stroke(e)) => {
                 self.failed = true;
                 Ok(Some(StrokeStop {
                     t,
                     end: t + h,
                     time: e.time,
-                    cause: e.cause,
+                    cause: StopCause::Stroke(e.cause),
                 }))
             }
             Err(StepStop::SubstepBound { time, max }) => Err(StepError::SubstepBound {

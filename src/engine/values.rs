@@ -265,17 +265,29 @@ pub fn write_outputs_with(
     write_output_values(values, &o);
 }
 
+/// An output of a run that is not finite: its name and value.
+pub type OutputNotFinite = (&'static str, f64);
+
 /// The outputs after a Co-Simulation step, from the inputs the step integrated. The
 /// calculated parameters are not rewritten: they are fixed for a run, and were written when
-/// it was built ([`write_outputs`]).
+/// it was built ([`write_outputs`]). An output that is not finite (an overflow of absurd
+/// inputs or parameters from a finite plant state, such as `m delta_ddot` in F_int, eq 14) is
+/// not written: it keeps its last value, which is finite, the others are written, and the
+/// first such output is returned.
 #[inline(always)]
 pub fn write_step_outputs(
     values: &mut Values,
     sim: &Simulation,
     inputs: &Inputs,
     forces: Option<Forces<f64>>,
-) {
-    write_output_values(values, &sim.outputs_with(inputs, forces));
+) -> Result<(), OutputNotFinite> {
+    let o = sim.outputs_with(inputs, forces);
+    if write_real_outputs(&mut values.reals, &o) {
+        write_bool_outputs(values, &o);
+        Ok(())
+    } else {
+        write_finite_outputs(values, &o)
+    }
 }
 
 /// After a step that stopped early (at the stroke): the outputs at the time it stopped, each
@@ -284,21 +296,41 @@ pub fn write_step_outputs(
 #[cold]
 #[inline(never)]
 pub fn write_stopped_step_outputs(values: &mut Values, sim: &Simulation, inputs: &Inputs) {
-    let o = sim.outputs(inputs);
-    for (&i, (_, get)) in REAL_OUTPUT_INDEX.iter().zip(REAL_OUTPUTS) {
-        let x = get(&o);
-        if x.is_finite() {
-            values.reals[i] = x;
+    // The stop is the Discard already; an output kept at its last value adds nothing to say.
+    let _ = write_finite_outputs(values, &sim.outputs(inputs));
+}
+
+/// Writes each Real output of `o` that is finite and every Boolean output; returns the first
+/// Real output that is not finite (kept at its last value), if one is not.
+#[cold]
+#[inline(never)]
+fn write_finite_outputs(values: &mut Values, o: &Outputs) -> Result<(), OutputNotFinite> {
+    let mut first = None;
+    for (&i, (v, get)) in REAL_OUTPUT_INDEX.iter().zip(REAL_OUTPUTS) {
+        let x = get(o);
+        if !x.is_finite() {
+            first = first.or(Some((vars::by_vr(*v).map_or("?", |var| var.name), x)));
+        } else if let Some(r) = values.reals.get_mut(i) {
+            *r = x;
         }
     }
-    for (v, get) in BOOL_OUTPUTS {
-        values.set_bool(*v, get(&o));
-    }
+    write_bool_outputs(values, o);
+    first.map_or(Ok(()), Err)
 }
 
 #[inline(always)]
 fn write_output_values(values: &mut Values, o: &Outputs) {
-    write_real_outputs(&mut values.reals, o);
+    if !write_real_outputs(&mut values.reals, o) {
+        // Not finite: written as they are. Only the outputs of a run's build and of a Model
+        // Exchange read come here; the build refuses a start output that is not finite, and
+        // Model Exchange outputs are computed again before every read.
+        write_real_outputs_unchecked(&mut values.reals, o);
+    }
+    write_bool_outputs(values, o);
+}
+
+#[inline(always)]
+fn write_bool_outputs(values: &mut Values, o: &Outputs) {
     for (&i, (_, get)) in BOOL_OUTPUT_INDEX.iter().zip(BOOL_OUTPUTS) {
         if let Some(b) = values.bools.get_mut(i) {
             *b = get(o);
@@ -328,14 +360,35 @@ macro_rules! real_outputs {
         /// The table index of each Real output, in the order of [`REAL_OUTPUTS`].
         const REAL_OUTPUT_INDEX: [usize; REAL_OUTPUTS.len()] = [$(vars::index_const($vr)),*];
 
-        /// Writes the Real outputs of `o`: [`REAL_OUTPUTS`] without its calls through
-        /// function pointers and its index look-ups (the indices are constants).
+        /// Writes the Real outputs of `o` if every one is finite, and returns whether it did:
+        /// [`REAL_OUTPUTS`] without its calls through function pointers and its index
+        /// look-ups (the indices are constants). One sum tells: a sum that is not finite has
+        /// an addend that is not, or overflowed (the callers' cold paths then look at each).
         #[inline(always)]
-        fn write_real_outputs(reals: &mut [f64], o: &Outputs) {
+        fn write_real_outputs(reals: &mut [f64], o: &Outputs) -> bool {
             let got = [$({
                 let $o = o;
                 $get
             }),*];
+            if !got.iter().sum::<f64>().is_finite() {
+                return false;
+            }
+            copy_real_outputs(reals, got);
+            true
+        }
+
+        /// Writes the Real outputs of `o`, finite or not.
+        #[cold]
+        #[inline(never)]
+        fn write_real_outputs_unchecked(reals: &mut [f64], o: &Outputs) {
+            copy_real_outputs(reals, [$({
+                let $o = o;
+                $get
+            }),*]);
+        }
+
+        #[inline(always)]
+        fn copy_real_outputs(reals: &mut [f64], got: [f64; REAL_OUTPUTS.len()]) {
             // The plant's values have N_VARS entries: indexing the array needs no checks.
             if let Ok(all) = <&mut [f64; N_VARS]>::try_from(&mut *reals) {
                 for (&i, x) in REAL_OUTPUT_INDEX.iter().zip(got) {

@@ -23,6 +23,9 @@ pub enum StrokeError {
     NonFinite,
     /// The time can no longer resolve a substep (floating point).
     TimeResolution,
+    /// The force the sensor would sample, `f_int`, is not finite: the inputs or parameters
+    /// are beyond what the model can evaluate (found by fuzzing).
+    SampleNotFinite { f_int: f64 },
 }
 
 impl std::fmt::Display for StrokeError {
@@ -36,6 +39,11 @@ impl std::fmt::Display for StrokeError {
             StrokeError::TimeResolution => {
                 write!(f, "the time cannot advance by a substep in floating point")
             }
+            StrokeError::SampleNotFinite { f_int } => write!(
+                f,
+                "the force sensor would sample F_int = {f_int}, which is not finite: the \
+                 inputs or parameters are beyond what the model can evaluate"
+            ),
         }
     }
 }
