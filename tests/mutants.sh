@@ -11,9 +11,11 @@
 #                                          commit), at most MUTANTS_MAX (40) of them: what CI runs
 #
 # It mutates the working tree in place (cargo-mutants puts every file back, also on Ctrl-C),
-# so do not edit the sources while it runs. Results: target/mutants/mutants.out/. A missed
-# mutant fails the run unless tests/mutants-equivalent.txt lists it (without its line:column)
-# with the reason it cannot be caught.
+# so do not edit the sources while it runs. Results: target/mutants/mutants.out/ (MUTANTS_OUT
+# for another folder). A missed mutant fails the run unless tests/mutants-equivalent.txt lists
+# it (without its line:column) with the reason it cannot be caught. A mutant whose tests time
+# out counts as caught (docs/testing.md): the suite does not pass under it; the timed-out
+# mutants are printed.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -21,7 +23,7 @@ cd "$root"
 # The pinned cargo-mutants (tests/cargo-tools.txt), installed when missing.
 tests/cargo_tools.sh cargo-mutants
 
-out=target/mutants
+out="${MUTANTS_OUT:-target/mutants}"
 mkdir -p "$out"
 # The random call-sequence test is kept, with fewer sequences per mutant.
 export CALL_SEQUENCE_CASES="${CALL_SEQUENCE_CASES:-40}"
@@ -74,6 +76,14 @@ fi
 
 status=0
 "${run[@]}" ${files[@]+"${files[@]}"} ${extra[@]+"${extra[@]}"} || status=$?
+# Exit 3: some mutants timed out (cargo-mutants says so before it says missed, so missed ones
+# may be there too): they count as caught, and the missed ones are judged below.
+if [ "$status" -eq 3 ]; then
+  echo "mutants: timed out, counted as caught:"
+  sed 's/^/  /' "$out/mutants.out/timeout.txt"
+  status=0
+  if [ -s "$out/mutants.out/missed.txt" ]; then status=2; fi
+fi
 # Exit 2: some mutants were missed; those listed as equivalent are accepted.
 if [ "$status" -eq 2 ]; then
   unlisted="$(sed -E 's/^([^:]+):[0-9]+:[0-9]+: /\1: /' "$out/mutants.out/missed.txt" \
