@@ -142,6 +142,8 @@ pub enum StartError {
     InitialPosition { delta: f64, cause: StrokeError },
     /// The observer design of eq 19 failed.
     Observer(DesignError),
+    /// The first sample or estimate at the start time is not finite (`cause`).
+    NotFinite(StrokeError),
     /// An output at the start time (`name`) is not finite: the inputs or parameters are
     /// beyond what the model can evaluate (an infinite acceleration (F_ext_in - F_act) / m).
     OutputNotFinite {
@@ -159,6 +161,7 @@ impl std::fmt::Display for StartError {
                 "the initial position delta = {delta} m is not admissible: {cause}"
             ),
             StartError::Observer(e) => write!(f, "the observer cannot be designed: {e}"),
+            StartError::NotFinite(cause) => write!(f, "at the start time: {cause}"),
             StartError::OutputNotFinite { name, value, t } => write!(
                 f,
                 "{name} = {value} at the start time {t} s is not finite: the inputs or \
@@ -282,6 +285,8 @@ pub struct Simulation {
     shortest_period: f64,
     /// The profile's angular frequency 2 pi frequency ([`Self::sine`]), computed once.
     omega: f64,
+    /// The force of the last sample that was passed over ([`Self::pass_over_sample`]).
+    passed_over: f64,
 }
 
 /// The key of an empty time cache: the bits of a NaN, which no time of a run has.
@@ -345,8 +350,14 @@ impl Simulation {
             node_sincos,
             shortest_period,
             omega,
+            passed_over: 0.0,
         };
-        sim.process_events(inputs);
+        if sim.process_events(inputs).is_none() {
+            return Err(StartError::NotFinite(match sim.sample_stop() {
+                StepStop::Stroke(e) => e.cause,
+                StepStop::SubstepBound { .. } => StrokeError::NonFinite,
+            }));
+        }
         if !sim.cfg.params.driver.enabled && sim.cfg.control.enabled {
             sim.state.plant.v = sim.ctl.state.v_cmd;
         }
@@ -424,6 +435,7 @@ impl Simulation {
             node_sincos,
             shortest_period,
             omega,
+            passed_over: 0.0,
         };
         // The start is where a run begins, wherever it lies; a stopped run does not step on.
         if kind == (RunKind::Stepped { ended: false }) && sim.state.time != t_start {
@@ -513,7 +525,7 @@ impl Simulation {
     /// forces of eq 12 at the current plant state when the sample evaluated them (the
     /// outputs at the end of a step need them at the same state: [`Self::step_to`]).
     #[inline(always)]
-    fn process_events(&mut self, inputs: &Inputs) -> Option<Forces<f64>> {
+    fn process_events(&mut self, inputs: &Inputs) -> Option<Option<Forces<f64>>> {
         let events = self.ctl.event_times();
         self.process_events_at(inputs, events, events[0].min(events[1]))
     }
@@ -527,33 +539,48 @@ impl Simulation {
         inputs: &Inputs,
         events: [f64; 2],
         next_event: f64,
-    ) -> Option<Forces<f64>> {
+    ) -> Option<Option<Forces<f64>>> {
         let t = self.state.time;
-        if !self.event_due(next_event, t) {
+        if next_event > t + 1e-9 * self.cfg.max_step {
+            return Some(None);
+        }
+        let (truth, forces) = self.measured_truth(inputs);
+        // A sample or an estimate that is not finite (an overflow of absurd inputs or
+        // parameters, such as m delta_ddot in F_int, eq 14) is not taken: the loop holds only
+        // finite values, and the run stops here.
+        if !self
+            .ctl
+            .on_events_at(events, t, truth, inputs.v_cmd, inputs.f_ref)
+        {
+            self.passed_over = truth[1];
             return None;
         }
-        let (truth, forces) = self.measured_truth(&self.state.plant, t, inputs);
-        self.ctl
-            .on_events_at(events, t, truth, inputs.v_cmd, inputs.f_ref);
-        forces
+        Some(forces)
     }
 
-    /// Whether the next sample or tick, at `next_event`, is due at time `t`.
-    #[inline(always)]
-    fn event_due(&self, next_event: f64, t: f64) -> bool {
-        next_event <= t + 1e-9 * self.cfg.max_step
+    /// The stop of a step at events that were passed over ([`Self::process_events_at`]): the
+    /// sample's force, or else the estimate, was not finite.
+    #[cold]
+    #[inline(never)]
+    fn sample_stop(&self) -> StepStop {
+        let f_int = self.passed_over;
+        StepStop::Stroke(StepError {
+            time: self.state.time,
+            cause: if f_int.is_finite() {
+                StrokeError::EstimateNotFinite
+            } else {
+                StrokeError::SampleNotFinite { f_int }
+            },
+        })
     }
 
-    /// What the sensors read at state `s` and time `t`: [delta, F_int], the fields of
+    /// What the sensors read at the current time: [delta, F_int], the fields of
     /// [`Self::plant_outputs`] without building the rest of them, and the forces of eq 12 they
     /// were computed from (None where the mechanism does not assemble).
     #[inline(always)]
-    fn measured_truth(
-        &self,
-        s: &PlantState,
-        t: f64,
-        inputs: &Inputs,
-    ) -> ([f64; 2], Option<Forces<f64>>) {
+    fn measured_truth(&self, inputs: &Inputs) -> ([f64; 2], Option<Forces<f64>>) {
+        let s = &self.state.plant;
+        let t = self.state.time;
         let f = match self.forces_at(s) {
             Ok(f) => f,
             // As plant_outputs: Outputs::default().
@@ -823,28 +850,13 @@ impl Simulation {
             let full = t_next == grid && (t - (k - 1.0) * h).abs() <= eps;
             let dt = if full { h } else { t_next - t };
             match self.advance(&self.state.plant, inputs, t, dt) {
-                Ok(next) if self.event_due(next_event, t_next) => {
-                    // The sensors sample the state the substep reached. A force there that is
-                    // not finite (an overflow of absurd inputs or parameters, such as
-                    // m delta_ddot in F_int, eq 14) would poison the controller: the run
-                    // stops at the substep's start instead, where every result is valid.
-                    let (truth, forces) = self.measured_truth(&next, t_next, inputs);
-                    if !(truth[0] + truth[1]).is_finite() {
-                        return Err(StepStop::Stroke(StepError {
-                            time: t,
-                            cause: StrokeError::SampleNotFinite { f_int: truth[1] },
-                        }));
-                    }
-                    self.state.plant = next;
-                    self.state.time = t_next;
-                    self.ctl
-                        .on_events_at(events, t_next, truth, inputs.v_cmd, inputs.f_ref);
-                    end_forces = forces;
-                }
                 Ok(next) => {
                     self.state.plant = next;
                     self.state.time = t_next;
-                    end_forces = None;
+                    end_forces = match self.process_events_at(inputs, events, next_event) {
+                        Some(forces) => forces,
+                        None => return Err(self.sample_stop()),
+                    };
                 }
                 Err(cause) => {
                     let (t_ok, s_ok) = self.last_admissible(&self.state.plant, inputs, t, dt);

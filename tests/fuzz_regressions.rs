@@ -665,7 +665,7 @@ fn v_max_whose_maxwell_force_overflows_is_refused() {
 /// (eq 14), inside the stroke.
 /// - A step whose substep ends at a sample (the 1 ms step, sensor.Ts = 1 ms): the sensor would
 ///   sample F_int = inf into the controller, whose state could then never be restored. The run
-///   stops at the substep's start, a Discard naming the sample.
+///   stops there without taking the sample, a Discard naming it.
 /// - A step that ends between samples (0.5 ms): it reaches its end, where F_int is not
 ///   finite; the run ends there, a Discard naming the output, which keeps its last value.
 ///
@@ -674,7 +674,11 @@ fn v_max_whose_maxwell_force_overflows_is_refused() {
 #[test]
 fn a_step_whose_force_overflows_is_discarded_with_finite_outputs() {
     for (h, stop, why) in [
-        (1e-3, 1e-3, "the force sensor would sample F_int = inf"),
+        (
+            1e-3,
+            2e-3,
+            "F_int = inf is not finite where the force sensor samples it",
+        ),
         (
             5e-4,
             1.5e-3,

@@ -226,14 +226,22 @@ impl ControlLoop {
 
     /// Processes the sample and the tick due at time t. `truth` gives the true
     /// [delta, F_int] at t; `v_in` are the open-loop commands, `f_ref_in` the reference input.
+    /// Returns false when a sample or an estimate would not be finite ([`Self::on_events_at`]).
     #[inline(always)]
-    pub fn on_events(&mut self, t: f64, truth: [f64; 2], v_in: [f64; 2], f_ref_in: f64) {
-        self.on_events_at(self.event_times(), t, truth, v_in, f_ref_in);
+    #[must_use]
+    pub fn on_events(&mut self, t: f64, truth: [f64; 2], v_in: [f64; 2], f_ref_in: f64) -> bool {
+        self.on_events_at(self.event_times(), t, truth, v_in, f_ref_in)
     }
 
     /// [`Self::on_events`] with the instants of the next sample and tick,
     /// [`Self::event_times`], already computed (a sample leaves the tick's instant as it is).
+    ///
+    /// The loop holds only finite values: a sample that would not be finite (a force beyond
+    /// what the model can evaluate, found by fuzzing) passes the events due at t over, and a
+    /// tick whose estimate (eq 16) would not be finite is passed over; their clocks advance
+    /// and nothing else changes. Then it returns false: the run stops there.
     #[inline(always)]
+    #[must_use]
     pub fn on_events_at(
         &mut self,
         [t_sample, t_tick]: [f64; 2],
@@ -241,20 +249,29 @@ impl ControlLoop {
         truth: [f64; 2],
         v_in: [f64; 2],
         f_ref_in: f64,
-    ) {
+    ) -> bool {
         let scale = self.event_scale;
+        let mut ok = true;
         if Self::due(t_sample, t, scale) {
-            self.state.meas = sensors::sample(&self.cfg.sensor, &mut self.state.rng, truth);
+            let meas = sensors::sample(&self.cfg.sensor, &mut self.state.rng, truth);
+            // 0 x is 0 for a finite x and NaN otherwise: a sum that cannot overflow.
+            ok = meas[0] * 0.0 + meas[1] * 0.0 == 0.0;
+            if ok {
+                self.state.meas = meas;
+            }
             self.state.next_sample += 1;
         }
         if Self::due(t_tick, t, scale) {
-            self.tick(t_tick, v_in, f_ref_in);
+            ok = ok && self.tick(t_tick, v_in, f_ref_in);
             self.state.next_tick += 1;
         }
+        ok
     }
 
+    /// One controller tick at `t` (eqs 16-18); false, with nothing changed, when the estimate
+    /// would not be finite.
     #[inline(always)]
-    fn tick(&mut self, t: f64, v_in: [f64; 2], f_ref_in: f64) {
+    fn tick(&mut self, t: f64, v_in: [f64; 2], f_ref_in: f64) -> bool {
         let f_ref = self.reference(t, f_ref_in);
         let st = &mut self.state;
         let y = st.meas;
@@ -266,6 +283,10 @@ impl ControlLoop {
             let prev = V4::from(st.xhat);
             self.obs.propagate(&prev, st.held_f_em, st.held_y)
         };
+        // 0 x is 0 for a finite x and NaN otherwise: a sum that cannot overflow.
+        if (x[0] * 0.0 + x[1] * 0.0) + (x[2] * 0.0 + x[3] * 0.0) != 0.0 {
+            return false;
+        }
         st.xhat = [x[0], x[1], x[2], x[3]];
         let (v_max, d) = (self.cfg.v_max, self.cfg.d);
         let (v, sat) = if self.cfg.enabled {
@@ -300,6 +321,7 @@ impl ControlLoop {
         // The observer is driven by the force the clamped commands produce (eq 13).
         self.state.held_f_em = self.linear_electric_force(x[1], v);
         self.state.held_y = y;
+        true
     }
 }
 
@@ -606,7 +628,7 @@ mod tests {
         for f_ref in [-0.8, -0.1, 0.0, 0.3, 0.9] {
             l.state = ControlLoop::new(l.cfg.clone(), 0.0).unwrap().state;
             l.state.meas = [0.0, f_ref];
-            l.on_events(0.0, [0.0, f_ref], [0.0; 2], f_ref);
+            assert!(l.on_events(0.0, [0.0, f_ref], [0.0; 2], f_ref));
             let x = l.state.xhat;
             let f_c = -66.5 * x[1] - x[2] + f_ref + 3.0 * (f_ref - x[3]);
             assert!((l.state.held_f_em - f_c).abs() < 1e-12, "{f_ref}");
@@ -614,7 +636,7 @@ mod tests {
         }
         // A force beyond what V_max can give saturates and is reported.
         l.state = ControlLoop::new(l.cfg.clone(), 0.0).unwrap().state;
-        l.on_events(0.0, [0.0, 0.0], [0.0; 2], 5.0);
+        assert!(l.on_events(0.0, [0.0, 0.0], [0.0; 2], 5.0));
         assert_eq!(l.state.v_cmd[1], 6700.0);
         assert!(l.state.saturated[1] && !l.state.saturated[0]);
     }
@@ -652,14 +674,14 @@ mod tests {
         let mut sb = vec![];
         for k in 0..100 {
             let t = k as f64 * 1e-3;
-            a.on_events(t, [0.0, 0.0], [0.0; 2], 0.0);
+            assert!(a.on_events(t, [0.0, 0.0], [0.0; 2], 0.0));
             sa.push(a.state.meas);
         }
         // b is called at the same event times, plus at off-grid times where nothing is due.
         for k in 0..100 {
             let t = k as f64 * 1e-3;
-            b.on_events(t - 4e-4, [0.0, 0.0], [0.0; 2], 0.0);
-            b.on_events(t, [0.0, 0.0], [0.0; 2], 0.0);
+            assert!(b.on_events(t - 4e-4, [0.0, 0.0], [0.0; 2], 0.0));
+            assert!(b.on_events(t, [0.0, 0.0], [0.0; 2], 0.0));
             sb.push(b.state.meas);
         }
         assert_eq!(sa, sb);
@@ -678,9 +700,45 @@ mod tests {
         for k in 0..=n {
             t = l.tick_time(k);
             let truth = [1e-3 * (k as f64).sin(), 0.3 * (k as f64 * 0.1).cos()];
-            l.on_events(t, truth, [1000.0, 8000.0], 0.0);
+            assert!(l.on_events(t, truth, [1000.0, 8000.0], 0.0));
         }
         (l, t)
+    }
+
+    /// A sample whose force is not finite, and a tick whose estimate (eq 16) would not be,
+    /// are passed over (found by fuzzing: an infinite F_int sampled into the loop made every
+    /// state saved after it unrestorable): on_events says false, the loop keeps every value
+    /// it held, its clocks move past the instant, and the state passes the check of a run
+    /// that stopped there. The same loop with finite values takes the events.
+    #[test]
+    fn a_sample_or_an_estimate_that_is_not_finite_is_passed_over() {
+        let (l, t) = run(3, true);
+        let t_next = l.tick_time(4);
+        for bad in [f64::INFINITY, f64::NAN, -f64::INFINITY] {
+            let mut m = l.clone();
+            assert!(!m.on_events(t_next, [0.0, bad], [0.0; 2], 0.0), "{bad}");
+            assert_eq!(
+                (m.state.meas, m.state.xhat, m.state.v_cmd, m.state.held_f_em),
+                (l.state.meas, l.state.xhat, l.state.v_cmd, l.state.held_f_em),
+                "{bad}: the loop changed"
+            );
+            assert!(m.next_event() > t_next, "{bad}: the clocks did not move");
+            assert_eq!(m.check_state(Clocks::Stopped(t_next)), Ok(()), "{bad}");
+            assert!(l.clone().on_events(t_next, [0.0, 0.3], [0.0; 2], 0.0));
+        }
+        // An estimate that overflows: held values of f64::MAX propagated by eq 16.
+        let mut m = l.clone();
+        m.state.xhat = [f64::MAX; 4];
+        m.state.held_y = [f64::MAX; 2];
+        let before = m.state.clone();
+        assert!(!m.on_events(t_next, [0.0, 0.3], [0.0; 2], 0.0));
+        assert_eq!(
+            m.state.xhat, before.xhat,
+            "an estimate that is not finite was kept"
+        );
+        assert_eq!(m.state.v_cmd, before.v_cmd);
+        assert!(m.next_event() > t_next);
+        let _ = t;
     }
 
     fn refused(l: &ControlLoop, clocks: Clocks) -> (ControlStateError, String) {

@@ -197,7 +197,10 @@ impl ControllerModel {
         } else {
             t
         };
-        l.on_events(t, meas, [0.0; 2], self.real(vr::F_REF_IN));
+        // The measurements are inputs, finite when set. An estimate that would not be finite
+        // (absurd controller parameters) passes the tick over: the loop, and so the outputs,
+        // keep their last, finite values.
+        let _ = l.on_events(t, meas, [0.0; 2], self.real(vr::F_REF_IN));
     }
 
     /// Writes the calculated parameters and the outputs at the current time.
@@ -351,7 +354,7 @@ mod tests {
             m.set_measurements(y);
             let v1 = read(&mut m, vr::V1_CMD);
             let v2 = read(&mut m, vr::V2_CMD);
-            embedded.on_events(t, y, [0.0; 2], 0.0);
+            assert!(embedded.on_events(t, y, [0.0; 2], 0.0));
             assert_eq!(
                 [v1, v2],
                 embedded.state.v_cmd,

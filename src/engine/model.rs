@@ -6,10 +6,10 @@ use super::config::validate;
 use super::error::{CoreError, StepError, ValueError};
 use super::table::{check_step, table_model, Table};
 use super::values::{
-    inputs_of, write_outputs, write_step_outputs, write_stopped_step_outputs, Value, Values,
-    REAL_OUTPUTS,
+    inputs_of, write_finite_step_outputs, write_outputs, write_step_outputs,
+    write_stopped_step_outputs, Value, Values, REAL_OUTPUTS,
 };
-use crate::model::StrokeError;
+use crate::model::{Forces, StrokeError};
 use crate::sim::{
     self, EventResult, Inputs, MeInputs, MotionMode, Simulation, StartError, StepStop,
     N_EVENT_INDICATORS, N_STATES,
@@ -558,28 +558,17 @@ impl Model {
         // parameters, such as an infinite acceleration (F_ext_in - F_act) / m, or m delta_ddot
         // in F_int) keeps its last value: none of the run's results is ever infinite, and a
         // state saved there restores. A completed step with such an output ends the run.
-        let written = match &result {
-            Ok(forces) => write_step_outputs(&mut self.values, sim, &inputs, *forces),
-            Err(_) => {
-                write_stopped_step_outputs(&mut self.values, sim, &inputs);
-                Ok(())
+        match &result {
+            Ok(forces) => {
+                if !write_step_outputs(&mut self.values, sim, &inputs, *forces) {
+                    return Ok(self.output_stop(t, h, &inputs, *forces));
+                }
             }
-        };
-        let end_time = sim.time();
+            Err(_) => write_stopped_step_outputs(&mut self.values, sim, &inputs),
+        }
         self.clear_derivatives();
         match result {
-            Ok(_) => match written {
-                Ok(()) => Ok(None),
-                Err((name, value)) => {
-                    self.failed = true;
-                    Ok(Some(StrokeStop {
-                        t,
-                        end: t + h,
-                        time: end_time,
-                        cause: StopCause::OutputNotFinite { name, value },
-                    }))
-                }
-            },
+            Ok(_) => Ok(None),
             Err(StepStop::Stroke(e)) => {
                 self.failed = true;
                 Ok(Some(StrokeStop {
@@ -597,6 +586,32 @@ impl Model {
             }
             .into()),
         }
+    }
+
+    /// A completed step whose outputs are not all finite ([`write_step_outputs`]): each
+    /// finite output is written, one that is not keeps its last value, and the run ends
+    /// there, naming the first that is not (None when all are: their sum overflowed).
+    #[cold]
+    #[inline(never)]
+    fn output_stop(
+        &mut self,
+        t: f64,
+        h: f64,
+        inputs: &Inputs,
+        forces: Option<Forces<f64>>,
+    ) -> Option<StrokeStop> {
+        let sim = self.sim.as_ref()?;
+        let written = write_finite_step_outputs(&mut self.values, sim, inputs, forces);
+        let time = sim.time();
+        self.clear_derivatives();
+        let (name, value) = written.err()?;
+        self.failed = true;
+        Some(StrokeStop {
+            t,
+            end: t + h,
+            time,
+            cause: StopCause::OutputNotFinite { name, value },
+        })
     }
 
     /// The fast path of a face's Real read: when nothing is stale (Co-Simulation, or the run already

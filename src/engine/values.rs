@@ -268,26 +268,57 @@ pub fn write_outputs_with(
 /// An output of a run that is not finite: its name and value.
 pub type OutputNotFinite = (&'static str, f64);
 
-/// The outputs after a Co-Simulation step, from the inputs the step integrated. The
-/// calculated parameters are not rewritten: they are fixed for a run, and were written when
-/// it was built ([`write_outputs`]). An output that is not finite (an overflow of absurd
-/// inputs or parameters from a finite plant state, such as `m delta_ddot` in F_int, eq 14) is
-/// not written: it keeps its last value, which is finite, the others are written, and the
-/// first such output is returned.
+/// The outputs after a Co-Simulation step, from the inputs the step integrated, if every one
+/// is finite: returns whether they were written. The calculated parameters are not
+/// rewritten: they are fixed for a run, and were written when it was built
+/// ([`write_outputs`]). When not ([`write_finite_step_outputs`] then writes them).
 #[inline(always)]
 pub fn write_step_outputs(
     values: &mut Values,
     sim: &Simulation,
     inputs: &Inputs,
     forces: Option<Forces<f64>>,
-) -> Result<(), OutputNotFinite> {
+) -> bool {
     let o = sim.outputs_with(inputs, forces);
-    if write_real_outputs(&mut values.reals, &o) {
-        write_bool_outputs(values, &o);
-        Ok(())
-    } else {
-        write_finite_outputs(values, &o)
+    let written = outputs_finite(&o);
+    if written {
+        write_output_values(values, &o);
     }
+    written
+}
+
+/// Whether every output of `o`, computed at the end of a step, is finite, from one of them.
+/// The plant state (delta, delta_dot, the voltages) is finite, as every substep checks, and
+/// so are the controller's held values (samples, estimates, commands), which it checks
+/// (`ControlLoop::on_events_at`); the reference is a bounded function of the time. What
+/// remains can overflow from finite values: F_int = m delta_ddot + F_act, with F_act =
+/// (F_ve1 - F_em1) - (F_ve2 - F_em2) + F_s (eqs 12 and 14), in the profile and in position
+/// mode; delta_ddot = (F_ext_in - F_act) / m in force mode. All of them enter F_dist = F_int -
+/// m_c delta_ddot - K_l delta - F_em,l (eq 14), and a sum with an infinite or NaN term is never
+/// finite: F_dist tells. (A debug build asserts the conclusion, and the fuzz targets run one.)
+#[inline(always)]
+fn outputs_finite(o: &Outputs) -> bool {
+    let finite = o.f_dist.is_finite();
+    debug_assert!(
+        !finite || REAL_OUTPUTS.iter().all(|(_, get)| get(o).is_finite()),
+        "an output is not finite though F_dist is: {o:?}"
+    );
+    finite
+}
+
+/// After a step whose outputs are not all finite ([`write_step_outputs`]): each output that
+/// is finite is written; one that is not (an overflow of absurd inputs or parameters from a
+/// finite plant state, such as `m delta_ddot` in F_int, eq 14) keeps its last value, which is
+/// finite. Returns the first that is not, if one is not (a sum of finite outputs may overflow).
+#[cold]
+#[inline(never)]
+pub fn write_finite_step_outputs(
+    values: &mut Values,
+    sim: &Simulation,
+    inputs: &Inputs,
+    forces: Option<Forces<f64>>,
+) -> Result<(), OutputNotFinite> {
+    write_finite_outputs(values, &sim.outputs_with(inputs, forces))
 }
 
 /// After a step that stopped early (at the stroke): the outputs at the time it stopped, each
@@ -320,12 +351,7 @@ fn write_finite_outputs(values: &mut Values, o: &Outputs) -> Result<(), OutputNo
 
 #[inline(always)]
 fn write_output_values(values: &mut Values, o: &Outputs) {
-    if !write_real_outputs(&mut values.reals, o) {
-        // Not finite: written as they are. Only the outputs of a run's build and of a Model
-        // Exchange read come here; the build refuses a start output that is not finite, and
-        // Model Exchange outputs are computed again before every read.
-        write_real_outputs_unchecked(&mut values.reals, o);
-    }
+    write_real_outputs(&mut values.reals, o);
     write_bool_outputs(values, o);
 }
 
@@ -360,35 +386,14 @@ macro_rules! real_outputs {
         /// The table index of each Real output, in the order of [`REAL_OUTPUTS`].
         const REAL_OUTPUT_INDEX: [usize; REAL_OUTPUTS.len()] = [$(vars::index_const($vr)),*];
 
-        /// Writes the Real outputs of `o` if every one is finite, and returns whether it did:
-        /// [`REAL_OUTPUTS`] without its calls through function pointers and its index
-        /// look-ups (the indices are constants). One sum tells: a sum that is not finite has
-        /// an addend that is not, or overflowed (the callers' cold paths then look at each).
+        /// Writes the Real outputs of `o`: [`REAL_OUTPUTS`] without its calls through
+        /// function pointers and its index look-ups (the indices are constants).
         #[inline(always)]
-        fn write_real_outputs(reals: &mut [f64], o: &Outputs) -> bool {
+        fn write_real_outputs(reals: &mut [f64], o: &Outputs) {
             let got = [$({
                 let $o = o;
                 $get
             }),*];
-            if !got.iter().sum::<f64>().is_finite() {
-                return false;
-            }
-            copy_real_outputs(reals, got);
-            true
-        }
-
-        /// Writes the Real outputs of `o`, finite or not.
-        #[cold]
-        #[inline(never)]
-        fn write_real_outputs_unchecked(reals: &mut [f64], o: &Outputs) {
-            copy_real_outputs(reals, [$({
-                let $o = o;
-                $get
-            }),*]);
-        }
-
-        #[inline(always)]
-        fn copy_real_outputs(reals: &mut [f64], got: [f64; REAL_OUTPUTS.len()]) {
             // The plant's values have N_VARS entries: indexing the array needs no checks.
             if let Ok(all) = <&mut [f64; N_VARS]>::try_from(&mut *reals) {
                 for (&i, x) in REAL_OUTPUT_INDEX.iter().zip(got) {

@@ -26,6 +26,9 @@ pub enum StrokeError {
     /// The force the sensor would sample, `f_int`, is not finite: the inputs or parameters
     /// are beyond what the model can evaluate (found by fuzzing).
     SampleNotFinite { f_int: f64 },
+    /// The controller's noisy sample or its observer estimate (eq 16) would not be finite: the
+    /// parameters are beyond what the model can evaluate.
+    EstimateNotFinite,
 }
 
 impl std::fmt::Display for StrokeError {
@@ -41,8 +44,15 @@ impl std::fmt::Display for StrokeError {
             }
             StrokeError::SampleNotFinite { f_int } => write!(
                 f,
-                "the force sensor would sample F_int = {f_int}, which is not finite: the \
-                 inputs or parameters are beyond what the model can evaluate"
+                "F_int = {f_int} is not finite where the force sensor samples it (the sample \
+                 is not taken, and F_int keeps its last value): the inputs or parameters are \
+                 beyond what the model can evaluate"
+            ),
+            StrokeError::EstimateNotFinite => write!(
+                f,
+                "the controller's noisy sample or its estimate (eq 16) would not be finite \
+                 (its events are not taken): the parameters are beyond what the model can \
+                 evaluate"
             ),
         }
     }

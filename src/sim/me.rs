@@ -339,12 +339,17 @@ impl Simulation {
         let next = self.ctl.next_event();
         if next <= t + eps {
             let o = self.me_outputs(inputs);
-            // A force that is not finite would poison the controller: the run ends instead.
-            if !(o.delta + o.f_int).is_finite() {
-                return EventResult::StrokeLeft(StrokeError::SampleNotFinite { f_int: o.f_int });
+            // A sample or estimate that is not finite is not taken: the run ends instead.
+            if !self
+                .ctl
+                .on_events(t, [o.delta, o.f_int], inputs.v_cmd, inputs.f_ref)
+            {
+                return EventResult::StrokeLeft(if o.f_int.is_finite() {
+                    StrokeError::EstimateNotFinite
+                } else {
+                    StrokeError::SampleNotFinite { f_int: o.f_int }
+                });
             }
-            self.ctl
-                .on_events(t, [o.delta, o.f_int], inputs.v_cmd, inputs.f_ref);
         }
         EventResult::Continue {
             next: self.ctl.next_event(),
