@@ -10,34 +10,7 @@
  */
 #include "master2.h"
 
-typedef struct {
-    fmi2GetVersionTYPE *GetVersion;
-    fmi2SetDebugLoggingTYPE *SetDebugLogging;
-    fmi2InstantiateTYPE *Instantiate;
-    fmi2FreeInstanceTYPE *FreeInstance;
-    fmi2SetupExperimentTYPE *SetupExperiment;
-    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
-    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
-    fmi2TerminateTYPE *Terminate;
-    fmi2ResetTYPE *Reset;
-    fmi2GetRealTYPE *GetReal;
-    fmi2SetRealTYPE *SetReal;
-    fmi2GetBooleanTYPE *GetBoolean;
-    fmi2SetBooleanTYPE *SetBoolean;
-    fmi2SetStringTYPE *SetString;
-    fmi2GetFMUstateTYPE *GetFMUstate;
-    fmi2SetFMUstateTYPE *SetFMUstate;
-    fmi2FreeFMUstateTYPE *FreeFMUstate;
-    fmi2SerializedFMUstateSizeTYPE *SerializedFMUstateSize;
-    fmi2SerializeFMUstateTYPE *SerializeFMUstate;
-    fmi2DeSerializeFMUstateTYPE *DeSerializeFMUstate;
-    fmi2DoStepTYPE *DoStep;
-    fmi2SetTimeTYPE *SetTime;
-    fmi2NewDiscreteStatesTYPE *NewDiscreteStates;
-    fmi2GetDerivativesTYPE *GetDerivatives;
-} Api;
-
-static Api fmi;
+static Fmi2 fmi;
 static char guid[128], resource_uri[4200];
 static int has_me, can_variable_step, can_fmu_state, can_serialize, no_memory_functions;
 static double step_size = 1e-3;
@@ -438,35 +411,7 @@ int main(int argc, char **argv) {
     }
     snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", dir);
     snprintf(path, sizeof path, FMU_BINARY, dir, FMI2_PLATFORM, identifier);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "controller_master: dlopen %s: %s\n", path, dlerror());
-        return 2;
-    }
-    LOAD(fmi, GetVersion, "fmi2GetVersion");
-    LOAD(fmi, SetDebugLogging, "fmi2SetDebugLogging");
-    LOAD(fmi, Instantiate, "fmi2Instantiate");
-    LOAD(fmi, FreeInstance, "fmi2FreeInstance");
-    LOAD(fmi, SetupExperiment, "fmi2SetupExperiment");
-    LOAD(fmi, EnterInitializationMode, "fmi2EnterInitializationMode");
-    LOAD(fmi, ExitInitializationMode, "fmi2ExitInitializationMode");
-    LOAD(fmi, Terminate, "fmi2Terminate");
-    LOAD(fmi, Reset, "fmi2Reset");
-    LOAD(fmi, GetReal, "fmi2GetReal");
-    LOAD(fmi, SetReal, "fmi2SetReal");
-    LOAD(fmi, GetBoolean, "fmi2GetBoolean");
-    LOAD(fmi, SetBoolean, "fmi2SetBoolean");
-    LOAD(fmi, SetString, "fmi2SetString");
-    LOAD(fmi, GetFMUstate, "fmi2GetFMUstate");
-    LOAD(fmi, SetFMUstate, "fmi2SetFMUstate");
-    LOAD(fmi, FreeFMUstate, "fmi2FreeFMUstate");
-    LOAD(fmi, SerializedFMUstateSize, "fmi2SerializedFMUstateSize");
-    LOAD(fmi, SerializeFMUstate, "fmi2SerializeFMUstate");
-    LOAD(fmi, DeSerializeFMUstate, "fmi2DeSerializeFMUstate");
-    LOAD(fmi, DoStep, "fmi2DoStep");
-    LOAD(fmi, SetTime, "fmi2SetTime");
-    LOAD(fmi, NewDiscreteStates, "fmi2NewDiscreteStates");
-    LOAD(fmi, GetDerivatives, "fmi2GetDerivatives");
+    load_fmi2("controller_master", path, &fmi);
 
     api();
     table();
@@ -481,6 +426,5 @@ int main(int argc, char **argv) {
     snprintf(title, sizeof title, "strict FMI 2.0 Co-Simulation master for a sampled controller: %s (%d variables, %d inputs, %d outputs)",
              identifier, n_vars, n_in, n_out);
     int rc = report(title);
-    (void)lib;
     return rc;
 }

@@ -1,9 +1,10 @@
 /*
  * The FMI 2.0 side that strict_master.c, me_master.c and controller_master.c share: the
- * logger with the checks of section 2.1.5 (its componentEnvironment, instanceName and
- * category, the '%' and '#' escapes of the message), the instances' environments, and an
- * instance with counting memory callbacks. The program sets log_rules to the rules these
- * checks count for: one for all (log_rules_all) or one per kind of check.
+ * FMU's 44 functions and their loading (load_fmi2), the logger with the checks of section
+ * 2.1.5 (its componentEnvironment, instanceName and category, the '%' and '#' escapes of the
+ * message), the instances' environments, and an instance with counting memory callbacks. The
+ * program sets log_rules to the rules these checks count for: one for all (log_rules_all) or
+ * one per kind of check.
  */
 #ifndef MASTER2_H
 #define MASTER2_H
@@ -11,6 +12,41 @@
 #include "master.h"
 
 #include "fmi2Functions.h"
+
+/* Every function of FMI 2.0 (common, Model Exchange, Co-Simulation: 2.1, 3.2, 4.2), by its
+ * name without the "fmi2" prefix; its type is fmi2<name>TYPE of fmi2FunctionTypes.h. */
+#define FMI2_FUNCTIONS(F)                                                                              \
+    F(GetTypesPlatform) F(GetVersion) F(SetDebugLogging) F(Instantiate) F(FreeInstance)                \
+    F(SetupExperiment) F(EnterInitializationMode) F(ExitInitializationMode) F(Terminate) F(Reset)      \
+    F(GetReal) F(GetInteger) F(GetBoolean) F(GetString) F(SetReal) F(SetInteger) F(SetBoolean)         \
+    F(SetString) F(GetFMUstate) F(SetFMUstate) F(FreeFMUstate) F(SerializedFMUstateSize)               \
+    F(SerializeFMUstate) F(DeSerializeFMUstate) F(GetDirectionalDerivative)                            \
+    F(EnterEventMode) F(NewDiscreteStates) F(EnterContinuousTimeMode) F(CompletedIntegratorStep)       \
+    F(SetTime) F(SetContinuousStates) F(GetDerivatives) F(GetEventIndicators) F(GetContinuousStates)   \
+    F(GetNominalsOfContinuousStates)                                                                   \
+    F(SetRealInputDerivatives) F(GetRealOutputDerivatives) F(DoStep) F(CancelStep) F(GetStatus)        \
+    F(GetRealStatus) F(GetIntegerStatus) F(GetBooleanStatus) F(GetStringStatus)
+
+/* The FMU's functions: fmi.DoStep is fmi2DoStep. */
+#define FMI2_FIELD(name) fmi2##name##TYPE *name;
+typedef struct {
+    FMI2_FUNCTIONS(FMI2_FIELD)
+} Fmi2;
+#undef FMI2_FIELD
+
+/* Opens the binary at `path` and takes every function of FMI 2.0 from it into `api`. On
+ * failure says which (the binary, as "<program>: dlopen ...", or the missing symbol) and exits
+ * with 2. The library is never closed: its globals stay reachable for the leak checkers. */
+static inline void load_fmi2(const char *program, const char *path, Fmi2 *api) {
+    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        fprintf(stderr, "%s: dlopen %s: %s\n", program, path, dlerror());
+        exit(2);
+    }
+#define FMI2_LOAD(name) *(void **)&api->name = load_symbol(lib, "fmi2" #name);
+    FMI2_FUNCTIONS(FMI2_LOAD)
+#undef FMI2_LOAD
+}
 
 /* The rules the logger's checks count for, one per kind of check. */
 typedef struct {

@@ -12,42 +12,7 @@
  */
 #include "master2.h"
 
-typedef struct {
-    fmi2GetVersionTYPE *GetVersion;
-    fmi2SetDebugLoggingTYPE *SetDebugLogging;
-    fmi2InstantiateTYPE *Instantiate;
-    fmi2FreeInstanceTYPE *FreeInstance;
-    fmi2SetupExperimentTYPE *SetupExperiment;
-    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
-    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
-    fmi2TerminateTYPE *Terminate;
-    fmi2ResetTYPE *Reset;
-    fmi2GetRealTYPE *GetReal;
-    fmi2SetRealTYPE *SetReal;
-    fmi2GetIntegerTYPE *GetInteger;
-    fmi2SetIntegerTYPE *SetInteger;
-    fmi2SetBooleanTYPE *SetBoolean;
-    fmi2GetFMUstateTYPE *GetFMUstate;
-    fmi2SetFMUstateTYPE *SetFMUstate;
-    fmi2FreeFMUstateTYPE *FreeFMUstate;
-    fmi2SerializedFMUstateSizeTYPE *SerializedFMUstateSize;
-    fmi2SerializeFMUstateTYPE *SerializeFMUstate;
-    fmi2DeSerializeFMUstateTYPE *DeSerializeFMUstate;
-    fmi2GetDirectionalDerivativeTYPE *GetDirectionalDerivative;
-    fmi2DoStepTYPE *DoStep;
-    fmi2EnterEventModeTYPE *EnterEventMode;
-    fmi2NewDiscreteStatesTYPE *NewDiscreteStates;
-    fmi2EnterContinuousTimeModeTYPE *EnterContinuousTimeMode;
-    fmi2CompletedIntegratorStepTYPE *CompletedIntegratorStep;
-    fmi2SetTimeTYPE *SetTime;
-    fmi2SetContinuousStatesTYPE *SetContinuousStates;
-    fmi2GetDerivativesTYPE *GetDerivatives;
-    fmi2GetEventIndicatorsTYPE *GetEventIndicators;
-    fmi2GetContinuousStatesTYPE *GetContinuousStates;
-    fmi2GetNominalsOfContinuousStatesTYPE *GetNominalsOfContinuousStates;
-} Api;
-
-static Api fmi;
+static Fmi2 fmi;
 static char guid[128], resource_uri[4200];
 static char *description;
 static int nx, nz, can_fmu_state, can_serialize, provides_directional, no_memory_functions;
@@ -722,43 +687,7 @@ int main(int argc, char **argv) {
     nx = unknowns(description, "Derivatives", der_index, der_deps);
     snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", dir);
     snprintf(path, sizeof path, FMU_BINARY, dir, FMI2_PLATFORM, identifier);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "me_master: dlopen %s: %s\n", path, dlerror());
-        return 2;
-    }
-    LOAD(fmi, GetVersion, "fmi2GetVersion");
-    LOAD(fmi, SetDebugLogging, "fmi2SetDebugLogging");
-    LOAD(fmi, Instantiate, "fmi2Instantiate");
-    LOAD(fmi, FreeInstance, "fmi2FreeInstance");
-    LOAD(fmi, SetupExperiment, "fmi2SetupExperiment");
-    LOAD(fmi, EnterInitializationMode, "fmi2EnterInitializationMode");
-    LOAD(fmi, ExitInitializationMode, "fmi2ExitInitializationMode");
-    LOAD(fmi, Terminate, "fmi2Terminate");
-    LOAD(fmi, Reset, "fmi2Reset");
-    LOAD(fmi, GetReal, "fmi2GetReal");
-    LOAD(fmi, SetReal, "fmi2SetReal");
-    LOAD(fmi, GetInteger, "fmi2GetInteger");
-    LOAD(fmi, SetInteger, "fmi2SetInteger");
-    LOAD(fmi, SetBoolean, "fmi2SetBoolean");
-    LOAD(fmi, GetFMUstate, "fmi2GetFMUstate");
-    LOAD(fmi, SetFMUstate, "fmi2SetFMUstate");
-    LOAD(fmi, FreeFMUstate, "fmi2FreeFMUstate");
-    LOAD(fmi, SerializedFMUstateSize, "fmi2SerializedFMUstateSize");
-    LOAD(fmi, SerializeFMUstate, "fmi2SerializeFMUstate");
-    LOAD(fmi, DeSerializeFMUstate, "fmi2DeSerializeFMUstate");
-    LOAD(fmi, GetDirectionalDerivative, "fmi2GetDirectionalDerivative");
-    LOAD(fmi, DoStep, "fmi2DoStep");
-    LOAD(fmi, EnterEventMode, "fmi2EnterEventMode");
-    LOAD(fmi, NewDiscreteStates, "fmi2NewDiscreteStates");
-    LOAD(fmi, EnterContinuousTimeMode, "fmi2EnterContinuousTimeMode");
-    LOAD(fmi, CompletedIntegratorStep, "fmi2CompletedIntegratorStep");
-    LOAD(fmi, SetTime, "fmi2SetTime");
-    LOAD(fmi, SetContinuousStates, "fmi2SetContinuousStates");
-    LOAD(fmi, GetDerivatives, "fmi2GetDerivatives");
-    LOAD(fmi, GetEventIndicators, "fmi2GetEventIndicators");
-    LOAD(fmi, GetContinuousStates, "fmi2GetContinuousStates");
-    LOAD(fmi, GetNominalsOfContinuousStates, "fmi2GetNominalsOfContinuousStates");
+    load_fmi2("me_master", path, &fmi);
 
     me_instantiate();
     me_state_table();
@@ -776,6 +705,5 @@ int main(int argc, char **argv) {
            fmucheck_warnings);
     int rc = report(title);
     free(description);
-    (void)lib;
     return rc;
 }

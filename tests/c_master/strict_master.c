@@ -85,44 +85,7 @@ static const char *rule_text[N_RULES] = {
 
 /* ---------------------------------------------------------------- the FMU */
 
-typedef struct {
-    fmi2GetTypesPlatformTYPE *GetTypesPlatform;
-    fmi2GetVersionTYPE *GetVersion;
-    fmi2SetDebugLoggingTYPE *SetDebugLogging;
-    fmi2InstantiateTYPE *Instantiate;
-    fmi2FreeInstanceTYPE *FreeInstance;
-    fmi2SetupExperimentTYPE *SetupExperiment;
-    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
-    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
-    fmi2TerminateTYPE *Terminate;
-    fmi2ResetTYPE *Reset;
-    fmi2GetRealTYPE *GetReal;
-    fmi2GetIntegerTYPE *GetInteger;
-    fmi2GetBooleanTYPE *GetBoolean;
-    fmi2GetStringTYPE *GetString;
-    fmi2SetRealTYPE *SetReal;
-    fmi2SetIntegerTYPE *SetInteger;
-    fmi2SetBooleanTYPE *SetBoolean;
-    fmi2SetStringTYPE *SetString;
-    fmi2GetFMUstateTYPE *GetFMUstate;
-    fmi2SetFMUstateTYPE *SetFMUstate;
-    fmi2FreeFMUstateTYPE *FreeFMUstate;
-    fmi2SerializedFMUstateSizeTYPE *SerializedFMUstateSize;
-    fmi2SerializeFMUstateTYPE *SerializeFMUstate;
-    fmi2DeSerializeFMUstateTYPE *DeSerializeFMUstate;
-    fmi2GetDirectionalDerivativeTYPE *GetDirectionalDerivative;
-    fmi2SetRealInputDerivativesTYPE *SetRealInputDerivatives;
-    fmi2GetRealOutputDerivativesTYPE *GetRealOutputDerivatives;
-    fmi2DoStepTYPE *DoStep;
-    fmi2CancelStepTYPE *CancelStep;
-    fmi2GetStatusTYPE *GetStatus;
-    fmi2GetRealStatusTYPE *GetRealStatus;
-    fmi2GetIntegerStatusTYPE *GetIntegerStatus;
-    fmi2GetBooleanStatusTYPE *GetBooleanStatus;
-    fmi2GetStringStatusTYPE *GetStringStatus;
-} Api;
-
-static Api fmi;
+static Fmi2 fmi;
 
 /* ---------------------------------------------------------------- modelDescription.xml */
 
@@ -734,45 +697,7 @@ int main(int argc, char **argv) {
     free(xml);
     snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", dir);
     snprintf(path, sizeof path, FMU_BINARY, dir, FMI2_PLATFORM, identifier);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "strict_master: dlopen %s: %s\n", path, dlerror());
-        return 2;
-    }
-    LOAD(fmi, GetTypesPlatform, "fmi2GetTypesPlatform");
-    LOAD(fmi, GetVersion, "fmi2GetVersion");
-    LOAD(fmi, SetDebugLogging, "fmi2SetDebugLogging");
-    LOAD(fmi, Instantiate, "fmi2Instantiate");
-    LOAD(fmi, FreeInstance, "fmi2FreeInstance");
-    LOAD(fmi, SetupExperiment, "fmi2SetupExperiment");
-    LOAD(fmi, EnterInitializationMode, "fmi2EnterInitializationMode");
-    LOAD(fmi, ExitInitializationMode, "fmi2ExitInitializationMode");
-    LOAD(fmi, Terminate, "fmi2Terminate");
-    LOAD(fmi, Reset, "fmi2Reset");
-    LOAD(fmi, GetReal, "fmi2GetReal");
-    LOAD(fmi, GetInteger, "fmi2GetInteger");
-    LOAD(fmi, GetBoolean, "fmi2GetBoolean");
-    LOAD(fmi, GetString, "fmi2GetString");
-    LOAD(fmi, SetReal, "fmi2SetReal");
-    LOAD(fmi, SetInteger, "fmi2SetInteger");
-    LOAD(fmi, SetBoolean, "fmi2SetBoolean");
-    LOAD(fmi, SetString, "fmi2SetString");
-    LOAD(fmi, GetFMUstate, "fmi2GetFMUstate");
-    LOAD(fmi, SetFMUstate, "fmi2SetFMUstate");
-    LOAD(fmi, FreeFMUstate, "fmi2FreeFMUstate");
-    LOAD(fmi, SerializedFMUstateSize, "fmi2SerializedFMUstateSize");
-    LOAD(fmi, SerializeFMUstate, "fmi2SerializeFMUstate");
-    LOAD(fmi, DeSerializeFMUstate, "fmi2DeSerializeFMUstate");
-    LOAD(fmi, GetDirectionalDerivative, "fmi2GetDirectionalDerivative");
-    LOAD(fmi, SetRealInputDerivatives, "fmi2SetRealInputDerivatives");
-    LOAD(fmi, GetRealOutputDerivatives, "fmi2GetRealOutputDerivatives");
-    LOAD(fmi, DoStep, "fmi2DoStep");
-    LOAD(fmi, CancelStep, "fmi2CancelStep");
-    LOAD(fmi, GetStatus, "fmi2GetStatus");
-    LOAD(fmi, GetRealStatus, "fmi2GetRealStatus");
-    LOAD(fmi, GetIntegerStatus, "fmi2GetIntegerStatus");
-    LOAD(fmi, GetBooleanStatus, "fmi2GetBooleanStatus");
-    LOAD(fmi, GetStringStatus, "fmi2GetStringStatus");
+    load_fmi2("strict_master", path, &fmi);
 
     cs_api();
     cs_instantiate();
@@ -791,7 +716,5 @@ int main(int argc, char **argv) {
     char title[256];
     snprintf(title, sizeof title, "strict FMI 2.0 Co-Simulation master: %s (%d variables)", identifier, n_vars);
     int status = report(title);
-    /* No dlclose: the library's globals stay reachable for the leak checkers. */
-    (void)lib;
     return status;
 }
