@@ -285,7 +285,8 @@ pub struct Simulation {
     shortest_period: f64,
     /// The profile's angular frequency 2 pi frequency ([`Self::sine`]), computed once.
     omega: f64,
-    /// The force of the last sample that was passed over ([`Self::pass_over_sample`]).
+    /// The true force F_int at the last events that were passed over
+    /// ([`Self::process_events_at`]).
     passed_over: f64,
 }
 
@@ -353,10 +354,16 @@ impl Simulation {
             passed_over: 0.0,
         };
         if sim.process_events(inputs).is_none() {
-            return Err(StartError::NotFinite(match sim.sample_stop() {
-                StepStop::Stroke(e) => e.cause,
-                StepStop::SubstepBound { .. } => StrokeError::NonFinite,
-            }));
+            let f_int = sim.passed_over;
+            return Err(if f_int.is_finite() {
+                StartError::NotFinite(StrokeError::EstimateNotFinite)
+            } else {
+                StartError::OutputNotFinite {
+                    name: "F_int",
+                    value: f_int,
+                    t: t_start,
+                }
+            });
         }
         if !sim.cfg.params.driver.enabled && sim.cfg.control.enabled {
             sim.state.plant.v = sim.ctl.state.v_cmd;

@@ -590,7 +590,7 @@ impl Model {
 
     /// A completed step whose outputs are not all finite ([`write_step_outputs`]): each
     /// finite output is written, one that is not keeps its last value, and the run ends
-    /// there, naming the first that is not (None when all are: their sum overflowed).
+    /// there, naming the first that is not.
     #[cold]
     #[inline(never)]
     fn output_stop(
