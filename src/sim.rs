@@ -2,7 +2,9 @@
 //! fixed time grid, stroke limits, and the outputs. The FMI layer owns one [`Simulation`].
 
 use crate::control::observer::DesignError;
-use crate::control::{Clocks, ControlConfig, ControlLoop, ControlState, ControlStateError};
+use crate::control::{
+    Clocks, ControlConfig, ControlLoop, ControlState, ControlStateError, PassedOver,
+};
 use crate::math;
 use crate::model::actuator::ImposedSubstep;
 use crate::model::dual::Dual;
@@ -126,6 +128,9 @@ pub enum StepStop {
     /// model's. The run stopped at `time`, the end of its last substep, where every result
     /// is valid.
     SubstepBound { time: f64, max: f64 },
+    /// The controller passed the events due at `time` over (`cause`): a sample or estimate
+    /// would not have been finite. The run ends there.
+    PassedOver { time: f64, cause: PassedOver },
 }
 
 #[cfg(test)]
@@ -142,8 +147,8 @@ pub enum StartError {
     InitialPosition { delta: f64, cause: StrokeError },
     /// The observer design of eq 19 failed.
     Observer(DesignError),
-    /// The first sample or estimate at the start time is not finite (`cause`).
-    NotFinite(StrokeError),
+    /// The controller's first estimate at the start time would not be finite.
+    Estimate(PassedOver),
     /// An output at the start time (`name`) is not finite: the inputs or parameters are
     /// beyond what the model can evaluate (an infinite acceleration (F_ext_in - F_act) / m).
     OutputNotFinite {
@@ -161,7 +166,7 @@ impl std::fmt::Display for StartError {
                 "the initial position delta = {delta} m is not admissible: {cause}"
             ),
             StartError::Observer(e) => write!(f, "the observer cannot be designed: {e}"),
-            StartError::NotFinite(cause) => write!(f, "at the start time: {cause}"),
+            StartError::Estimate(cause) => write!(f, "at the start time: {cause}"),
             StartError::OutputNotFinite { name, value, t } => write!(
                 f,
                 "{name} = {value} at the start time {t} s is not finite: the inputs or \
@@ -285,9 +290,6 @@ pub struct Simulation {
     shortest_period: f64,
     /// The profile's angular frequency 2 pi frequency ([`Self::sine`]), computed once.
     omega: f64,
-    /// The true force F_int at the last events that were passed over
-    /// ([`Self::process_events_at`]).
-    passed_over: f64,
 }
 
 /// The key of an empty time cache: the bits of a NaN, which no time of a run has.
@@ -351,18 +353,15 @@ impl Simulation {
             node_sincos,
             shortest_period,
             omega,
-            passed_over: 0.0,
         };
-        if sim.process_events(inputs).is_none() {
-            let f_int = sim.passed_over;
-            return Err(if f_int.is_finite() {
-                StartError::NotFinite(StrokeError::EstimateNotFinite)
-            } else {
-                StartError::OutputNotFinite {
+        if !sim.process_events(inputs) {
+            return Err(match sim.ctl.passed_over() {
+                Some(PassedOver::Sample { f_int }) => StartError::OutputNotFinite {
                     name: "F_int",
                     value: f_int,
                     t: t_start,
-                }
+                },
+                other => StartError::Estimate(other.unwrap_or(PassedOver::Estimate)),
             });
         }
         if !sim.cfg.params.driver.enabled && sim.cfg.control.enabled {
@@ -442,7 +441,6 @@ impl Simulation {
             node_sincos,
             shortest_period,
             omega,
-            passed_over: 0.0,
         };
         // The start is where a run begins, wherever it lies; a stopped run does not step on.
         if kind == (RunKind::Stepped { ended: false }) && sim.state.time != t_start {
@@ -532,9 +530,10 @@ impl Simulation {
     /// forces of eq 12 at the current plant state when the sample evaluated them (the
     /// outputs at the end of a step need them at the same state: [`Self::step_to`]).
     #[inline(always)]
-    fn process_events(&mut self, inputs: &Inputs) -> Option<Option<Forces<f64>>> {
+    fn process_events(&mut self, inputs: &Inputs) -> bool {
         let events = self.ctl.event_times();
-        self.process_events_at(inputs, events, events[0].min(events[1]))
+        let mut forces = None;
+        self.process_events_at(inputs, events, events[0].min(events[1]), &mut forces)
     }
 
     /// [`Self::process_events`] with the controller's [`ControlLoop::event_times`] and their
@@ -546,39 +545,30 @@ impl Simulation {
         inputs: &Inputs,
         events: [f64; 2],
         next_event: f64,
-    ) -> Option<Option<Forces<f64>>> {
+        end_forces: &mut Option<Forces<f64>>,
+    ) -> bool {
         let t = self.state.time;
         if next_event > t + 1e-9 * self.cfg.max_step {
-            return Some(None);
+            *end_forces = None;
+            return true;
         }
         let (truth, forces) = self.measured_truth(inputs);
+        *end_forces = forces;
         // A sample or an estimate that is not finite (an overflow of absurd inputs or
         // parameters, such as m delta_ddot in F_int, eq 14) is not taken: the loop holds only
-        // finite values, and the run stops here.
-        if !self
-            .ctl
+        // finite values, and the run stops here ([`Self::passed_over_stop`]).
+        self.ctl
             .on_events_at(events, t, truth, inputs.v_cmd, inputs.f_ref)
-        {
-            self.passed_over = truth[1];
-            return None;
-        }
-        Some(forces)
     }
 
-    /// The stop of a step at events that were passed over ([`Self::process_events_at`]): the
-    /// sample's force, or else the estimate, was not finite.
+    /// The stop of a step at events the controller passed over ([`Self::process_events_at`]).
     #[cold]
     #[inline(never)]
-    fn sample_stop(&self) -> StepStop {
-        let f_int = self.passed_over;
-        StepStop::Stroke(StepError {
+    fn passed_over_stop(&self) -> StepStop {
+        StepStop::PassedOver {
             time: self.state.time,
-            cause: if f_int.is_finite() {
-                StrokeError::EstimateNotFinite
-            } else {
-                StrokeError::SampleNotFinite { f_int }
-            },
-        })
+            cause: self.ctl.passed_over().unwrap_or(PassedOver::Estimate),
+        }
     }
 
     /// What the sensors read at the current time: [delta, F_int], the fields of
@@ -860,10 +850,9 @@ impl Simulation {
                 Ok(next) => {
                     self.state.plant = next;
                     self.state.time = t_next;
-                    end_forces = match self.process_events_at(inputs, events, next_event) {
-                        Some(forces) => forces,
-                        None => return Err(self.sample_stop()),
-                    };
+                    if !self.process_events_at(inputs, events, next_event, &mut end_forces) {
+                        return Err(self.passed_over_stop());
+                    }
                 }
                 Err(cause) => {
                     let (t_ok, s_ok) = self.last_admissible(&self.state.plant, inputs, t, dt);

@@ -673,16 +673,18 @@ fn v_max_whose_maxwell_force_overflows_is_refused() {
 /// instance.
 #[test]
 fn a_step_whose_force_overflows_is_discarded_with_finite_outputs() {
-    for (h, stop, why) in [
+    for (h, stop, place, why) in [
         (
             1e-3,
             2e-3,
-            "F_int = inf is not finite where the force sensor samples it",
+            "stopped at t = 0.002 s, inside the step [0.001, 0.002] s",
+            "the force sensor's sample of F_int = inf is not finite (it is not taken",
         ),
         (
             5e-4,
             1.5e-3,
-            "F_int = inf is not finite (it keeps its last value)",
+            "stopped at the end of the step [0.001, 0.0015] s",
+            "F_int = inf is not finite there (it keeps its last value",
         ),
     ] {
         let f = Fmu::open_loop(&[("m", 1e307)], &[("motion.mode", 2)]);
@@ -700,10 +702,7 @@ fn a_step_whose_force_overflows_is_discarded_with_finite_outputs() {
             f.messages()
         );
         let m = f.last_message();
-        assert!(
-            m.contains(why) && m.contains(&format!("stopped at t = {stop} s")),
-            "h = {h}: {m}"
-        );
+        assert!(m.contains(why) && m.contains(place), "h = {h}: {m}");
         outputs_finite(&f).unwrap_or_else(|e| panic!("h = {h}, after the Discard: {e}"));
         assert_eq!(
             f.real("F_int"),
@@ -775,4 +774,57 @@ fn a_profile_whose_inertial_force_overflows_is_refused() {
             t += 1e-3;
         }
     }
+}
+
+/// DEController's counterpart of finding 11: its loop takes only finite values too. A force
+/// measurement of f64::MAX N (finite, so accepted) starts the estimate at it; the next tick's
+/// estimate (eq 16) overflows. The step is refused with fmi2Error naming the estimate and the
+/// time, and nothing changes: the outputs and the serialized state are those before the step,
+/// every output finite. The loop holds the huge sample, so the next step is refused too;
+/// after fmi2Reset the FMU runs again with a measurement of 0.3 N.
+#[test]
+fn controller_estimate_that_overflows_refuses_the_step() {
+    let f = controller();
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
+    assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, Status::Ok);
+    assert_eq!(f.set_real("F_int_meas", f64::MAX), Status::Ok);
+    let mut t = 0.0;
+    let mut refused = false;
+    for _ in 0..5 {
+        let before = own_state(f.c);
+        let s = f.step(t, 1e-3);
+        if s == Status::Error {
+            let m = f.last_message();
+            assert!(
+                m.contains("the observer's estimate est.* (eq 16) would not be finite")
+                    && m.contains("nothing was changed"),
+                "{m}"
+            );
+            assert_eq!(
+                own_state(f.c),
+                before,
+                "the refused step changed the instance"
+            );
+            refused = true;
+            break;
+        }
+        assert_eq!(s, Status::Ok, "{:?}", f.messages());
+        t += 1e-3;
+    }
+    assert!(refused, "the estimate of f64::MAX N never overflowed");
+    for name in ["V1_cmd", "V2_cmd", "est.F_int", "est.delta"] {
+        assert!(f.real(name).is_finite(), "{name}");
+    }
+    assert_eq!(
+        f.step(t, 1e-3),
+        Status::Error,
+        "the held sample is still there"
+    );
+    assert_eq!(unsafe { fmi2Reset(f.c) }, Status::Ok);
+    assert_eq!(f.setup(0.0), Status::Ok);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
+    assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, Status::Ok);
+    assert_eq!(f.set_real("F_int_meas", 0.3), Status::Ok);
+    assert_eq!(f.step(0.0, 1e-3), Status::Ok, "{:?}", f.messages());
+    assert_eq!(f.step(1e-3, 1e-3), Status::Ok, "{:?}", f.messages());
 }

@@ -80,7 +80,7 @@ status=0
 # may be there too): they count as caught, and the missed ones are judged below.
 if [ "$status" -eq 3 ]; then
   echo "mutants: timed out, counted as caught:"
-  sed 's/^/  /' "$out/mutants.out/timeout.txt"
+  if [ -f "$out/mutants.out/timeout.txt" ]; then sed 's/^/  /' "$out/mutants.out/timeout.txt"; fi
   status=0
   if [ -s "$out/mutants.out/missed.txt" ]; then status=2; fi
 fi

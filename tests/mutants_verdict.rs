@@ -2,6 +2,7 @@
 //! `cargo` that plays cargo-mutants: its exit code and its `missed.txt` and `timeout.txt`.
 //! A timed-out mutant counts as caught; a missed one fails the run unless
 //! `tests/mutants-equivalent.txt` lists it; cargo-mutants' own failures pass through.
+#![cfg(unix)]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -95,6 +95,9 @@ pub struct ControlLoop {
     /// The shorter of the sample and tick periods, the scale of "due now"
     /// ([`Self::on_events_at`]), computed once (only the gain G is tuned during a run).
     event_scale: f64,
+    /// Why the last events that were passed over were ([`Self::on_events_at`]); not part of
+    /// the saved state (a run that passes events over ends there).
+    passed_over: Option<PassedOver>,
 }
 
 /// `k as f64`, bit for bit, through the signed conversion (one instruction on x86-64, where
@@ -131,6 +134,7 @@ impl ControlLoop {
             t_start,
             last_triangle: Cell::new(None),
             event_scale: cfg.sensor.ts.min(cfg.ts),
+            passed_over: None,
             cfg,
         })
     }
@@ -236,10 +240,12 @@ impl ControlLoop {
     /// [`Self::on_events`] with the instants of the next sample and tick,
     /// [`Self::event_times`], already computed (a sample leaves the tick's instant as it is).
     ///
-    /// The loop holds only finite values: a sample that would not be finite (a force beyond
-    /// what the model can evaluate, found by fuzzing) passes the events due at t over, and a
-    /// tick whose estimate (eq 16) would not be finite is passed over; their clocks advance
-    /// and nothing else changes. Then it returns false: the run stops there.
+    /// The loop holds only finite values (found by fuzzing: an infinite F_int sampled into it
+    /// made every later saved state unrestorable). When the sample or the tick due at t would
+    /// produce a value that is not finite, the events due at t are passed over: their clocks
+    /// advance, the noise generator has drawn, and nothing else changes; it returns false, and
+    /// [`Self::passed_over`] says why. A tick due with the sample checks both at once (eq 16
+    /// propagates the sample of the tick before; this one it holds).
     #[inline(always)]
     #[must_use]
     pub fn on_events_at(
@@ -251,30 +257,54 @@ impl ControlLoop {
         f_ref_in: f64,
     ) -> bool {
         let scale = self.event_scale;
-        let mut ok = true;
-        if Self::due(t_sample, t, scale) {
-            let meas = sensors::sample(&self.cfg.sensor, &mut self.state.rng, truth);
+        let sample_due = Self::due(t_sample, t, scale);
+        let tick_due = Self::due(t_tick, t, scale);
+        let y = if sample_due {
+            sensors::sample(&self.cfg.sensor, &mut self.state.rng, truth)
+        } else {
+            self.state.meas
+        };
+        let ok = if tick_due {
+            self.tick(t_tick, y, v_in, f_ref_in)
+        } else {
             // 0 x is 0 for a finite x and NaN otherwise: a sum that cannot overflow.
-            ok = meas[0] * 0.0 + meas[1] * 0.0 == 0.0;
-            if ok {
-                self.state.meas = meas;
-            }
-            self.state.next_sample += 1;
+            !(y[0] * 0.0 + y[1] * 0.0).is_nan()
+        };
+        if !ok {
+            self.pass_over(truth, y);
+        } else if sample_due {
+            self.state.meas = y;
         }
-        if Self::due(t_tick, t, scale) {
-            ok = ok && self.tick(t_tick, v_in, f_ref_in);
-            self.state.next_tick += 1;
-        }
+        self.state.next_sample += u64::from(sample_due);
+        self.state.next_tick += u64::from(tick_due);
         ok
     }
 
-    /// One controller tick at `t` (eqs 16-18); false, with nothing changed, when the estimate
-    /// would not be finite.
+    /// Why the last events were passed over ([`Self::on_events_at`]): the sample, when it is
+    /// not finite (its true F_int when that is not), else the estimate.
+    #[cold]
+    #[inline(never)]
+    fn pass_over(&mut self, truth: [f64; 2], y: [f64; 2]) {
+        self.passed_over = Some(if !truth[1].is_finite() {
+            PassedOver::Sample { f_int: truth[1] }
+        } else if !(y[0] * 0.0 + y[1] * 0.0).is_nan() {
+            PassedOver::Estimate
+        } else {
+            PassedOver::Sample { f_int: y[1] }
+        });
+    }
+
+    /// Why the last events that were passed over were, if any were ([`Self::on_events_at`]).
+    pub fn passed_over(&self) -> Option<PassedOver> {
+        self.passed_over
+    }
+
+    /// One controller tick at `t` from the sample `y` (eqs 16-18). Returns false, with
+    /// nothing changed, when the estimate or the electric force it holds would not be finite.
     #[inline(always)]
-    fn tick(&mut self, t: f64, v_in: [f64; 2], f_ref_in: f64) -> bool {
+    fn tick(&mut self, t: f64, y: [f64; 2], v_in: [f64; 2], f_ref_in: f64) -> bool {
         let f_ref = self.reference(t, f_ref_in);
-        let st = &mut self.state;
-        let y = st.meas;
+        let st = &self.state;
         let k_l = self.cfg.observer.k_l;
         let x = if st.next_tick == 0 {
             // First tick: start from the measurements, at rest, with eq 14 solved for F_dist.
@@ -283,11 +313,6 @@ impl ControlLoop {
             let prev = V4::from(st.xhat);
             self.obs.propagate(&prev, st.held_f_em, st.held_y)
         };
-        // 0 x is 0 for a finite x and NaN otherwise: a sum that cannot overflow.
-        if (x[0] * 0.0 + x[1] * 0.0) + (x[2] * 0.0 + x[3] * 0.0) != 0.0 {
-            return false;
-        }
-        st.xhat = [x[0], x[1], x[2], x[3]];
         let (v_max, d) = (self.cfg.v_max, self.cfg.d);
         let (v, sat) = if self.cfg.enabled {
             // Eq 17.
@@ -316,12 +341,53 @@ impl ControlLoop {
                 [v_in[0] > v_max, v_in[1] > v_max],
             )
         };
-        self.state.v_cmd = v;
-        self.state.saturated = sat;
         // The observer is driven by the force the clamped commands produce (eq 13).
-        self.state.held_f_em = self.linear_electric_force(x[1], v);
-        self.state.held_y = y;
+        let held_f_em = self.linear_electric_force(x[1], v);
+        // 0 x is 0 for a finite x and NaN otherwise: a sum that cannot overflow. The held
+        // force stands for x[1], which it contains (NaN when x[1] is not finite, even at
+        // zero voltage); the commands are finite whatever the estimate (NaN saturates); the
+        // sample is held for the next tick.
+        let z = |x: f64| x * 0.0;
+        if ((z(x[0]) + z(held_f_em)) + (z(x[2]) + z(x[3])) + (z(y[0]) + z(y[1]))).is_nan() {
+            return false;
+        }
+        let st = &mut self.state;
+        st.xhat = [x[0], x[1], x[2], x[3]];
+        st.v_cmd = v;
+        st.saturated = sat;
+        st.held_f_em = held_f_em;
+        st.held_y = y;
         true
+    }
+}
+
+/// Why a controller loop passed its events over ([`ControlLoop::on_events_at`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PassedOver {
+    /// The sample is not finite: the true force `f_int` (or, when that is finite, the
+    /// sample with its noise) is not.
+    Sample { f_int: f64 },
+    /// The observer's estimate (eq 16), or the electric force it holds (eq 13), would not be
+    /// finite.
+    Estimate,
+}
+
+impl std::fmt::Display for PassedOver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PassedOver::Sample { f_int } => write!(
+                f,
+                "the force sensor's sample of F_int = {f_int} is not finite (it is not taken, \
+                 and the outputs that are not finite keep their last values): the inputs or \
+                 parameters are beyond what the model can evaluate"
+            ),
+            PassedOver::Estimate => write!(
+                f,
+                "the observer's estimate est.* (eq 16) would not be finite (the controller \
+                 tick is not taken): the inputs or parameters are beyond what the model can \
+                 evaluate"
+            ),
+        }
     }
 }
 
@@ -712,8 +778,9 @@ mod tests {
     /// that stopped there. The same loop with finite values takes the events.
     #[test]
     fn a_sample_or_an_estimate_that_is_not_finite_is_passed_over() {
-        let (l, t) = run(3, true);
+        let (l, _) = run(3, true);
         let t_next = l.tick_time(4);
+        assert!(l.clone().on_events(t_next, [0.0, 0.3], [0.0; 2], 0.0));
         for bad in [f64::INFINITY, f64::NAN, -f64::INFINITY] {
             let mut m = l.clone();
             assert!(!m.on_events(t_next, [0.0, bad], [0.0; 2], 0.0), "{bad}");
@@ -724,7 +791,11 @@ mod tests {
             );
             assert!(m.next_event() > t_next, "{bad}: the clocks did not move");
             assert_eq!(m.check_state(Clocks::Stopped(t_next)), Ok(()), "{bad}");
-            assert!(l.clone().on_events(t_next, [0.0, 0.3], [0.0; 2], 0.0));
+            assert!(
+                matches!(m.passed_over(), Some(PassedOver::Sample { f_int }) if f_int.to_bits() == bad.to_bits()),
+                "{bad}: {:?}",
+                m.passed_over()
+            );
         }
         // An estimate that overflows: held values of f64::MAX propagated by eq 16.
         let mut m = l.clone();
@@ -738,7 +809,7 @@ mod tests {
         );
         assert_eq!(m.state.v_cmd, before.v_cmd);
         assert!(m.next_event() > t_next);
-        let _ = t;
+        assert_eq!(m.passed_over(), Some(PassedOver::Estimate));
     }
 
     fn refused(l: &ControlLoop, clocks: Clocks) -> (ControlStateError, String) {

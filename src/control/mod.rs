@@ -7,4 +7,6 @@ pub mod reference;
 pub mod riccati;
 pub mod sensors;
 
-pub use controller::{Clocks, ControlConfig, ControlLoop, ControlState, ControlStateError};
+pub use controller::{
+    Clocks, ControlConfig, ControlLoop, ControlState, ControlStateError, PassedOver,
+};

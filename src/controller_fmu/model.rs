@@ -20,7 +20,7 @@
 
 use super::variables::{self as cvars, VARIABLES};
 use crate::control::sensors::SensorParams;
-use crate::control::{ControlConfig, ControlLoop};
+use crate::control::{ControlConfig, ControlLoop, PassedOver};
 use crate::engine::config::{check_reference_period, MAX_PERIOD, MIN_PERIOD};
 use crate::engine::error::{ConfigError, CoreError, StepError, ValueError};
 use crate::engine::table::{check_step, table_model, Table};
@@ -181,15 +181,18 @@ impl ControllerModel {
     }
 
     /// The loop at the current time with the tick due now evaluated from the current inputs.
-    fn evaluate(&self, run: &Run) -> ControlLoop {
+    /// Err when the tick due now would take a value that is not finite (the loop returned
+    /// then holds its last values, which the outputs show).
+    fn evaluate(&self, run: &Run) -> (ControlLoop, Result<(), StepError>) {
         let mut l = run.committed.clone();
-        self.events_at(&mut l, run.time);
-        l
+        let r = self.events_at(&mut l, run.time);
+        (l, r)
     }
 
     /// The sample and tick due at `t`, from the inputs as they are now. A tick within
-    /// [`at_tolerance`] of `t` is taken at its own time.
-    fn events_at(&self, l: &mut ControlLoop, t: f64) {
+    /// [`at_tolerance`] of `t` is taken at its own time. Err when the loop would take a value
+    /// that is not finite (it then passes the tick over and holds its last values).
+    fn events_at(&self, l: &mut ControlLoop, t: f64) -> Result<(), StepError> {
         let meas = [self.real(vr::DELTA_MEAS), self.real(vr::F_INT_MEAS)];
         let next = l.next_event();
         let t = if (next - t).abs() <= at_tolerance(t, l.cfg.ts) {
@@ -197,16 +200,19 @@ impl ControllerModel {
         } else {
             t
         };
-        // The measurements are inputs, finite when set. An estimate that would not be finite
-        // (absurd controller parameters) passes the tick over: the loop, and so the outputs,
-        // keep their last, finite values.
-        let _ = l.on_events(t, meas, [0.0; 2], self.real(vr::F_REF_IN));
+        if l.on_events(t, meas, [0.0; 2], self.real(vr::F_REF_IN)) {
+            return Ok(());
+        }
+        Err(StepError::ControllerNotFinite {
+            t,
+            cause: l.passed_over().unwrap_or(PassedOver::Estimate),
+        })
     }
 
     /// Writes the calculated parameters and the outputs at the current time.
     fn write_outputs(&mut self) {
         let Some(run) = &self.run else { return };
-        let l = self.evaluate(run);
+        let (l, _) = self.evaluate(run);
         let t = run.time;
         let gain = *l.gain();
         for i in 0..4 {
@@ -259,10 +265,11 @@ impl ControllerModel {
             .into());
         }
         let end = t + h;
-        let mut l = self.evaluate(run);
+        let (mut l, now) = self.evaluate(run);
+        now?;
         while l.next_event() < end - at_tolerance(end, ts) {
             let te = l.next_event();
-            self.events_at(&mut l, te);
+            self.events_at(&mut l, te)?;
         }
         // On the tick grid, the time is the tick's own (k Ts), however the master sums.
         let next = l.next_event();

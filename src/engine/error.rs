@@ -2,6 +2,7 @@
 //! face turns one into message text once (`Display`), prefixed with the function name.
 
 use crate::control::observer::DesignError;
+use crate::control::PassedOver;
 use crate::model::params::FilmParams;
 use crate::model::spring::AssemblyError;
 use crate::model::StrokeError;
@@ -253,7 +254,7 @@ impl fmt::Display for ConfigError {
             ),
             ConfigError::MaxwellForce { v_max, k_em, x } => write!(
                 f,
-                "V_max = {v_max} V: the largest Maxwell force k_em x V_max^2 (eq 2, at x = 2 d = {x} m, k_em = {k_em} N/(m V2)) is not finite"
+                "V_max = {v_max} V: the largest Maxwell force k_em x V_max^2 (eq 2, at x = 2 d = {x} m, with the film's Maxwell coefficient k_em = {k_em} N/(m V^2) of r_M, r_m, film.t0, film.lambda_p, film.eps_r and film.chi) is not finite"
             ),
         }
     }
@@ -291,6 +292,12 @@ pub enum StepError {
         time: f64,
         max: f64,
     },
+    /// DEController: the controller would take a value that is not finite at `t` (`cause`),
+    /// so the step is refused and nothing changes.
+    ControllerNotFinite {
+        t: f64,
+        cause: PassedOver,
+    },
 }
 
 impl fmt::Display for StepError {
@@ -308,6 +315,11 @@ impl fmt::Display for StepError {
             StepError::PastStop { t, end, stop } => write!(
                 f,
                 "the step [{t}, {end}] s ends after stopTime = {stop} s set in the experiment setup"
+            ),
+            StepError::ControllerNotFinite { t, cause } => write!(
+                f,
+                "at t = {t} s {cause}; nothing was changed (the values the controller holds \
+                 cannot be propagated: Reset, or restore an earlier FMU state)"
             ),
             StepError::TooLong { h, max_substeps } => write!(
                 f,

@@ -9,6 +9,7 @@ use super::values::{
     inputs_of, write_finite_step_outputs, write_outputs, write_step_outputs,
     write_stopped_step_outputs, Value, Values, REAL_OUTPUTS,
 };
+use crate::control::PassedOver;
 use crate::model::{Forces, StrokeError};
 use crate::sim::{
     self, EventResult, Inputs, MeInputs, MotionMode, Simulation, StartError, StepStop,
@@ -99,16 +100,37 @@ pub enum StopCause {
     /// there (`value`): the inputs or parameters are beyond what the model can evaluate (an
     /// overflow of `m delta_ddot` in F_int, eq 14, found by fuzzing). It keeps its last value.
     OutputNotFinite { name: &'static str, value: f64 },
+    /// The controller passed the events due at the stop over: a sample or estimate would not
+    /// have been finite.
+    PassedOver(PassedOver),
+}
+
+impl StrokeStop {
+    /// Where the run stopped, for a face's message: "at t = .. s, inside the step [.., ..] s",
+    /// or, when the step reached its end, "at the end of the step [.., ..] s".
+    pub fn place(&self) -> String {
+        match self.cause {
+            StopCause::OutputNotFinite { .. } => {
+                format!("at the end of the step [{}, {}] s", self.t, self.end)
+            }
+            _ => format!(
+                "at t = {} s, inside the step [{}, {}] s",
+                self.time, self.t, self.end
+            ),
+        }
+    }
 }
 
 impl std::fmt::Display for StopCause {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             StopCause::Stroke(e) => e.fmt(f),
+            StopCause::PassedOver(e) => e.fmt(f),
             StopCause::OutputNotFinite { name, value } => write!(
                 f,
-                "{name} = {value} is not finite (it keeps its last value): the inputs or \
-                 parameters are beyond what the model can evaluate"
+                "{name} = {value} is not finite there (it keeps its last value, and the other \
+                 outputs are those of the end): the inputs or parameters are beyond what the \
+                 model can evaluate"
             ),
         }
     }
@@ -117,7 +139,7 @@ impl std::fmt::Display for StopCause {
 /// The outcome of a Model Exchange event update.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EventInfo {
-    pub terminate: Option<StrokeError>,
+    pub terminate: Option<StopCause>,
     pub next_event_time: Option<f64>,
 }
 
@@ -578,6 +600,15 @@ impl Model {
                     cause: StopCause::Stroke(e.cause),
                 }))
             }
+            Err(StepStop::PassedOver { time, cause }) => {
+                self.failed = true;
+                Ok(Some(StrokeStop {
+                    t,
+                    end: t + h,
+                    time,
+                    cause: StopCause::PassedOver(cause),
+                }))
+            }
             Err(StepStop::SubstepBound { time, max }) => Err(StepError::SubstepBound {
                 t,
                 end: t + h,
@@ -761,7 +792,14 @@ impl Model {
             EventResult::StrokeLeft(cause) => {
                 self.failed = true;
                 EventInfo {
-                    terminate: Some(cause),
+                    terminate: Some(StopCause::Stroke(cause)),
+                    next_event_time: None,
+                }
+            }
+            EventResult::PassedOver(cause) => {
+                self.failed = true;
+                EventInfo {
+                    terminate: Some(StopCause::PassedOver(cause)),
                     next_event_time: None,
                 }
             }

@@ -237,11 +237,9 @@ impl Instance {
                     Status::Discard,
                     Category::Discard,
                     &format!(
-                        "{}: stopped at t = {} s, inside the step [{}, {}] s: {}. Results up to t = {} s are valid (fmi2LastSuccessfulTime).",
+                        "{}: stopped {}: {}. Results up to t = {} s are valid (fmi2LastSuccessfulTime).",
                         f.name(),
-                        stop.time,
-                        stop.t,
-                        stop.end,
+                        stop.place(),
                         stop.cause,
                         stop.time
                     ),

@@ -352,11 +352,9 @@ impl Instance {
                     Status::Ok,
                     Category::Discard,
                     &format!(
-                        "{}: the run ends at t = {} s, inside the step [{}, {}] s: {}. Outputs are valid there (lastSuccessfulTime); terminateSimulation is set",
+                        "{}: the run ends {}: {}. Outputs are valid there (lastSuccessfulTime); terminateSimulation is set",
                         f.name(),
-                        stop.time,
-                        stop.t,
-                        stop.end,
+                        stop.place(),
                         stop.cause
                     ),
                 );

@@ -23,12 +23,6 @@ pub enum StrokeError {
     NonFinite,
     /// The time can no longer resolve a substep (floating point).
     TimeResolution,
-    /// The force the sensor would sample, `f_int`, is not finite: the inputs or parameters
-    /// are beyond what the model can evaluate (found by fuzzing).
-    SampleNotFinite { f_int: f64 },
-    /// The controller's noisy sample or its observer estimate (eq 16) would not be finite: the
-    /// parameters are beyond what the model can evaluate.
-    EstimateNotFinite,
 }
 
 impl std::fmt::Display for StrokeError {
@@ -42,18 +36,6 @@ impl std::fmt::Display for StrokeError {
             StrokeError::TimeResolution => {
                 write!(f, "the time cannot advance by a substep in floating point")
             }
-            StrokeError::SampleNotFinite { f_int } => write!(
-                f,
-                "F_int = {f_int} is not finite where the force sensor samples it (the sample \
-                 is not taken, and F_int keeps its last value): the inputs or parameters are \
-                 beyond what the model can evaluate"
-            ),
-            StrokeError::EstimateNotFinite => write!(
-                f,
-                "the controller's noisy sample or its estimate (eq 16) would not be finite \
-                 (its events are not taken): the parameters are beyond what the model can \
-                 evaluate"
-            ),
         }
     }
 }

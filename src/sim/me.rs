@@ -15,6 +15,7 @@
 //!   mode delta_ddot is 0 and F_int = F_act.
 
 use super::{MotionMode, Outputs, Simulation};
+use crate::control::PassedOver;
 use crate::model::dual::{Dual, Scalar};
 use crate::model::qlv;
 use crate::model::{StrokeError, FILMS, PRONY};
@@ -84,6 +85,9 @@ pub enum EventResult {
     MissedEvent { event: f64 },
     /// The stroke end was reached: the run ends here.
     StrokeLeft(StrokeError),
+    /// The controller passed the events due now over (a sample or estimate would not have
+    /// been finite): the run ends here.
+    PassedOver(PassedOver),
 }
 
 /// A command clamped to [0, v_max]; its partial derivative passes only strictly inside.
@@ -344,11 +348,9 @@ impl Simulation {
                 .ctl
                 .on_events(t, [o.delta, o.f_int], inputs.v_cmd, inputs.f_ref)
             {
-                return EventResult::StrokeLeft(if o.f_int.is_finite() {
-                    StrokeError::EstimateNotFinite
-                } else {
-                    StrokeError::SampleNotFinite { f_int: o.f_int }
-                });
+                return EventResult::PassedOver(
+                    self.ctl.passed_over().unwrap_or(PassedOver::Estimate),
+                );
             }
         }
         EventResult::Continue {
