@@ -626,7 +626,16 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
             let ok = allowed(w, i, Func::DoStep);
             let s = check(unsafe { fmi2DoStep(comp(w, i), t, h, 1) }, ok, "doStep")?;
             let valid = t == now && h > 0.0 && h <= 0.05;
-            if ok && valid {
+            // DEController refuses a step whose estimate would not be finite (huge held
+            // measurements, docs/fuzzing.md finding 11), changing nothing.
+            let not_finite = s == Status::Error
+                && is_ctl(w, i)
+                && w.inst[i].as_ref().is_some_and(|x| {
+                    x._log.lock().unwrap().last().is_some_and(|m| {
+                        m.2.contains("would not be finite") && m.2.contains("nothing was changed")
+                    })
+                });
+            if ok && valid && !not_finite {
                 ensure!(
                     matches!(s, Status::Ok | Status::Discard),
                     "valid doStep: {:?}",
