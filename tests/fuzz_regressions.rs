@@ -828,3 +828,73 @@ fn controller_estimate_that_overflows_refuses_the_step() {
     assert_eq!(f.step(0.0, 1e-3), Status::Ok, "{:?}", f.messages());
     assert_eq!(f.step(1e-3, 1e-3), Status::Ok, "{:?}", f.messages());
 }
+
+/// fmi3_fmu_state target, finding 12 (`fuzz/regressions/fmi3_fmu_state/me_output_overflow`,
+/// found 17 min into the one-hour run on the code with finding 11 fixed): a Model Exchange
+/// instance holds any finite states the importer sets, and the outputs and derivatives it
+/// computed from them could be infinite with fmi3OK (the input: `F_int = inf` after an Euler
+/// step). Here through FMI 2.0 with a voltage state of 1e160 V (finite, so SetContinuousStates
+/// takes it): F_em = k_em x V^2 overflows (eq 2). fmi2GetReal of an output and
+/// fmi2GetDerivatives now return fmi2Discard naming the value that is not finite (the
+/// integrator should reduce its step, as where the mechanism cannot be evaluated), and write
+/// nothing; back at finite states both return fmi2OK with finite values.
+#[test]
+fn model_exchange_values_that_overflow_are_a_discard() {
+    use de_actuator::sim::N_STATES;
+    let guid = model_description::guid();
+    let (a, log, _cb) = Fmu::instantiate_with(guid, FMI2_MODEL_EXCHANGE, false);
+    let mut x = [0.0; N_STATES];
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(a, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
+        assert_eq!(fmi2EnterInitializationMode(a), Status::Ok);
+        assert_eq!(fmi2ExitInitializationMode(a), Status::Ok);
+        let mut info = std::mem::zeroed();
+        assert_eq!(fmi2NewDiscreteStates(a, &mut info), Status::Ok);
+        assert_eq!(fmi2EnterContinuousTimeMode(a), Status::Ok);
+        assert_eq!(fmi2SetTime(a, 0.0005), Status::Ok);
+        assert_eq!(
+            fmi2GetContinuousStates(a, x.as_mut_ptr(), N_STATES),
+            Status::Ok
+        );
+    }
+    let good = x;
+    x[N_STATES - 2] = 1e160; // V1
+    let outputs = [vr("F_int"), vr("delta_ddot"), vr("F_em1")];
+    unsafe {
+        assert_eq!(fmi2SetContinuousStates(a, x.as_ptr(), N_STATES), Status::Ok);
+        let mut y = [7.0; 3];
+        let s = fmi2GetReal(a, outputs.as_ptr(), 3, y.as_mut_ptr());
+        let m = log
+            .lock()
+            .unwrap()
+            .last()
+            .map(|m| m.2.clone())
+            .unwrap_or_default();
+        assert_eq!(s, Status::Discard, "{m}");
+        assert!(
+            m.contains("is not finite") && m.contains("reduce the step"),
+            "{m}"
+        );
+        assert_eq!(y, [7.0; 3], "a Discard wrote values");
+        let mut d = [7.0; N_STATES];
+        let s = fmi2GetDerivatives(a, d.as_mut_ptr(), N_STATES);
+        let m = log
+            .lock()
+            .unwrap()
+            .last()
+            .map(|m| m.2.clone())
+            .unwrap_or_default();
+        assert_eq!(s, Status::Discard, "{m}");
+        assert!(m.contains("is not finite"), "{m}");
+        assert_eq!(
+            fmi2SetContinuousStates(a, good.as_ptr(), N_STATES),
+            Status::Ok
+        );
+        let s = fmi2GetReal(a, outputs.as_ptr(), 3, y.as_mut_ptr());
+        assert_eq!(s, Status::Ok);
+        assert!(y.iter().all(|v| v.is_finite()), "{y:?}");
+        assert_eq!(fmi2GetDerivatives(a, d.as_mut_ptr(), N_STATES), Status::Ok);
+        assert!(d.iter().all(|v| v.is_finite()), "{d:?}");
+        fmi2FreeInstance(a);
+    }
+}
