@@ -833,8 +833,9 @@ fn controller_estimate_that_overflows_refuses_the_step() {
 /// found 17 min into the one-hour run on the code with finding 11 fixed): a Model Exchange
 /// instance holds any finite states the importer sets, and the outputs and derivatives it
 /// computed from them could be infinite with fmi3OK (the input: `F_int = inf` after an Euler
-/// step). Here through FMI 2.0 with a voltage state of 1e160 V (finite, so SetContinuousStates
-/// takes it): F_em = k_em x V^2 overflows (eq 2). fmi2GetReal of an output and
+/// step). Here through FMI 2.0 in force mode with a voltage state of 1e160 V (finite, so
+/// SetContinuousStates takes it): F_em = k_em x V^2 overflows (eq 2), and with it delta_ddot
+/// and der(delta_dot) = (F_ext_in - F_act) / m (eq 14). fmi2GetReal of an output and
 /// fmi2GetDerivatives now return fmi2Discard naming the value that is not finite (the
 /// integrator should reduce its step, as where the mechanism cannot be evaluated), and write
 /// nothing; back at finite states both return fmi2OK with finite values.
@@ -846,6 +847,7 @@ fn model_exchange_values_that_overflow_are_a_discard() {
     let mut x = [0.0; N_STATES];
     unsafe {
         assert_eq!(fmi2SetupExperiment(a, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
+        assert_eq!(fmi2SetInteger(a, &vr("motion.mode"), 1, &3), Status::Ok);
         assert_eq!(fmi2EnterInitializationMode(a), Status::Ok);
         assert_eq!(fmi2ExitInitializationMode(a), Status::Ok);
         let mut info = std::mem::zeroed();

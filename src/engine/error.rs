@@ -369,6 +369,13 @@ pub enum CoreError {
     },
     /// Model Exchange: the right-hand side cannot be evaluated at these states (Discard).
     Evaluation(StrokeError),
+    /// Model Exchange: a value computed at these states (`name`, an output or a state
+    /// derivative) is not finite: the states the importer set are beyond what the model can
+    /// evaluate (Discard; found by fuzzing).
+    NotFiniteAt {
+        name: &'static str,
+        value: f64,
+    },
     /// Model Exchange: the integrator passed a time event without stopping at it.
     MissedEvent {
         event: f64,
@@ -414,6 +421,11 @@ impl fmt::Display for CoreError {
             CoreError::Evaluation(e) => write!(
                 f,
                 "the model cannot be evaluated at these states: {e}; reduce the step"
+            ),
+            CoreError::NotFiniteAt { name, value } => write!(
+                f,
+                "the model cannot be evaluated at these states: {name} = {value} is not \
+                 finite there; reduce the step"
             ),
             CoreError::MissedEvent { event, t } => write!(
                 f,

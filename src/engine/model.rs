@@ -431,6 +431,19 @@ impl Model {
     fn refresh(&mut self, phase: Phase) -> Result<(), CoreError> {
         if !self.ensure_run(phase)? && self.model_exchange() && self.sim.is_some() {
             self.write_outputs();
+            // The importer may set any finite states, and what they give may overflow (a
+            // voltage of 1e160 V in F_em = k_em x V^2, eq 2): no value of the run is read
+            // that is not finite.
+            if let Some((v, value)) = REAL_OUTPUTS
+                .iter()
+                .map(|(v, _)| (*v, self.values.real(*v)))
+                .find(|(_, x)| !x.is_finite())
+            {
+                return Err(CoreError::NotFiniteAt {
+                    name: vars::by_vr(v).map_or("?", |x| x.name),
+                    value,
+                });
+            }
         }
         Ok(())
     }
@@ -758,6 +771,12 @@ impl Model {
         let der = sim
             .me_derivatives(&self.inputs(sim.time()))
             .map_err(CoreError::Evaluation)?;
+        if let Some(k) = der.iter().position(|d| !d.is_finite()) {
+            return Err(CoreError::NotFiniteAt {
+                name: vars::by_vr(vr::DER_FIRST + k as u32).map_or("?", |x| x.name),
+                value: der[k],
+            });
+        }
         out.copy_from_slice(&der);
         Ok(())
     }

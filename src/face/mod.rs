@@ -398,7 +398,7 @@ pub trait Boundary {
     /// its step).
     fn fail(&self, f: <Self::F as Face>::Func, e: CoreError) -> <Self::F as Face>::Status {
         let msg = format!("{}: {e}{}", f.name(), Self::F::cite(&e));
-        if let CoreError::Evaluation(_) = e {
+        if matches!(e, CoreError::Evaluation(_) | CoreError::NotFiniteAt { .. }) {
             self.log(Self::F::DISCARD, Category::Discard, &msg);
             return Self::F::DISCARD;
         }
