@@ -900,3 +900,22 @@ fn model_exchange_values_that_overflow_are_a_discard() {
         fmi2FreeInstance(a);
     }
 }
+
+/// fmu_state target, finding 13 (`fuzz/regressions/fmu_state/output_not_the_state`, found 33
+/// min into the one-hour run on the code with finding 11 fixed, after 1.37 million
+/// executions): a forged Co-Simulation state with a run whose saved output `delta` was
+/// -8.7e289 m while its plant state held 9.4e-5 m (finite, so the output check passed) was
+/// accepted; its next step was refused for a documented reason (the stop time), and the forged
+/// output stayed, far outside the stroke. A Co-Simulation run writes delta, delta_dot, V1 and
+/// V2 from its plant state: a state whose saved ones differ from it is refused, naming the
+/// output, and the instance is unchanged.
+#[test]
+fn a_state_whose_outputs_are_not_its_plant_state_is_refused() {
+    assert_refused(
+        "output_not_the_state",
+        &[
+            "delta = -8727484796023266",
+            "plant state holds 0.00009424638433144006",
+        ],
+    );
+}

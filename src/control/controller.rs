@@ -776,6 +776,34 @@ mod tests {
     /// state saved after it unrestorable): on_events says false, the loop keeps every value
     /// it held, its clocks move past the instant, and the state passes the check of a run
     /// that stopped there. The same loop with finite values takes the events.
+    /// A sample due alone (sensor.Ts = 0.5 ms, ticks every 1 ms) is checked by itself: a
+    /// position or force that is not finite is passed over (the sample's clock advances, the
+    /// held sample stays), a finite one is taken.
+    #[test]
+    fn a_sample_due_alone_that_is_not_finite_is_passed_over() {
+        let cfg = ControlConfig {
+            sensor: crate::control::sensors::SensorParams {
+                ts: 5e-4,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut l = ControlLoop::new(cfg, 0.0).unwrap();
+        assert!(l.on_events(0.0, [0.0, 0.1], [0.0; 2], 0.0));
+        let t = l.next_event();
+        assert!(t < l.tick_time(1), "a sample alone at {t}");
+        for truth in [[f64::INFINITY, 0.1], [0.0, f64::NAN], [-f64::INFINITY, 0.1]] {
+            let mut m = l.clone();
+            assert!(!m.on_events(t, truth, [0.0; 2], 0.0), "{truth:?}");
+            assert_eq!(m.state.meas, l.state.meas, "{truth:?}");
+            assert_eq!(m.state.next_sample, l.state.next_sample + 1);
+            assert_eq!(m.state.next_tick, l.state.next_tick);
+        }
+        let mut m = l.clone();
+        assert!(m.on_events(t, [1e-3, 0.2], [0.0; 2], 0.0));
+        assert_ne!(m.state.meas, l.state.meas);
+    }
+
     #[test]
     fn a_sample_or_an_estimate_that_is_not_finite_is_passed_over() {
         let (l, _) = run(3, true);

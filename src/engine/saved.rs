@@ -58,6 +58,13 @@ pub enum ContentError {
         saved: f64,
         run: f64,
     },
+    /// A saved output that a Co-Simulation run copies from its plant state (`name`: delta,
+    /// delta_dot, V1, V2) is not the saved plant state's (found by fuzzing).
+    Copied {
+        name: &'static str,
+        saved: f64,
+        run: f64,
+    },
     /// The last step status and the terminated flag are not a pair the FMU produces.
     StepStatus {
         last_step_status: u8,
@@ -95,6 +102,11 @@ impl std::fmt::Display for ContentError {
                 f,
                 "{name} = {saved} where the saved run's controller holds {run}: the sampled \
                  outputs are written from the controller's state"
+            ),
+            ContentError::Copied { name, saved, run } => write!(
+                f,
+                "{name} = {saved} where the saved run's plant state holds {run}: a \
+                 Co-Simulation run writes delta, delta_dot, V1 and V2 from its state"
             ),
             ContentError::StepStatus {
                 last_step_status,
@@ -311,6 +323,9 @@ impl Saved {
                 let sim = Simulation::from_state(cfg, self.start_time, st, kind)
                     .map_err(ContentError::Run)?;
                 check_sampled(&values, &sim)?;
+                if interface == Interface::CoSimulation {
+                    check_copied(&values, &sim)?;
+                }
                 Some(sim)
             }
             None => None,
@@ -353,6 +368,30 @@ fn check_sampled(values: &Values, sim: &Simulation) -> Result<(), ContentError> 
     for (v, saved, run) in reals.chain(bools) {
         if saved != run {
             return Err(ContentError::Sampled {
+                name: vars::by_vr(v).map_or("?", |x| x.name),
+                saved,
+                run,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The outputs a Co-Simulation run copies from its plant state (every step, event update and
+/// run build writes them from it; Model Exchange outputs follow the states the importer sets
+/// and are computed again before every read): they must be the saved state's, bit for bit.
+fn check_copied(values: &Values, sim: &Simulation) -> Result<(), ContentError> {
+    let s = &sim.state.plant;
+    let copied = [
+        (vr::DELTA, s.delta),
+        (vr::DELTA_DOT, s.delta_dot),
+        (vr::V1, s.v[0]),
+        (vr::V2, s.v[1]),
+    ];
+    for (v, run) in copied {
+        let saved = values.real(v);
+        if saved.to_bits() != run.to_bits() {
+            return Err(ContentError::Copied {
                 name: vars::by_vr(v).map_or("?", |x| x.name),
                 saved,
                 run,
