@@ -153,3 +153,32 @@ fn refused_sets_name_the_reason() {
     );
     assert_eq!(f.set_real("d", 0.0205), Status::Ok);
 }
+
+/// A sample due just after a communication point is taken at its own time, not at the point
+/// (the "due now" tolerance is 1e-9 of solver.max_step, 1e-12 s here): with sensor.Ts =
+/// 1.0000001 ms and no noise, the step to 1 ms still holds the sample of t = 0 (delta = 0 in
+/// the profile), and the step to 2 ms has taken the one at 1.0000001 ms.
+#[test]
+fn a_sample_just_after_a_grid_point_waits_for_its_time() {
+    let f = Fmu::open_loop(
+        &[
+            ("sensor.Ts", 1.0000001e-3),
+            ("sensor.var_pos", 0.0),
+            ("sensor.var_force", 0.0),
+        ],
+        &[],
+    );
+    assert_eq!(f.real("delta_meas"), 0.0);
+    assert_eq!(f.step(0.0, 1e-3), Status::Ok);
+    assert_eq!(
+        f.real("delta_meas"),
+        0.0,
+        "the sample at 1.0000001 ms taken at 1 ms"
+    );
+    assert_eq!(f.step(1e-3, 1e-3), Status::Ok);
+    assert_ne!(
+        f.real("delta_meas"),
+        0.0,
+        "the sample at 1.0000001 ms not taken"
+    );
+}
