@@ -116,8 +116,17 @@ fn run_from(me: bool, c: Fmi3Instance, state: Fmi3FmuState, steps: usize, h: f64
                 trace.extend(y.iter().map(|x| x.to_bits()));
                 let now = time(c).expect("time after a step");
                 if term == 1 {
+                    // Inside the step, or at its end: where a run that ends at the end of a
+                    // step (finding 11's checks) stops, the step's end on the FMU's grid,
+                    // within the grid tolerance of t + h (`step_end_ok`; finding 14).
+                    let max_step = p0[params
+                        .iter()
+                        .position(|&v| v == vr::SOLVER_MAX_STEP)
+                        .unwrap()];
+                    let at_end =
+                        de_actuator_fuzz::common::oracle::step_end_ok(t, h, last, max_step);
                     assert!(
-                        last >= t && last <= t + h && now == last,
+                        last >= t && (last <= t + h || at_end) && now == last,
                         "lastSuccessfulTime {last} (time {now}) outside [{t}, {}]",
                         t + h
                     );

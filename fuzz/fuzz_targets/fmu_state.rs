@@ -115,8 +115,10 @@ fn run_from(f: &common::Fmu, state: Fmi2FmuState, steps: usize, h: f64) -> Vec<u
                 "time {now} after a step of {h} from {t}"
             ),
             Status::Discard => {
+                // Inside the step, or at its end on the FMU's grid (a run that ends at the end
+                // of a step, finding 11's checks): within the grid tolerance of t + h.
                 assert!(
-                    now >= t && now <= t + h,
+                    now >= t && (now <= t + h || common::oracle::step_end_ok(t, h, now, max_step)),
                     "last successful time {now} outside [{t}, {}]",
                     t + h
                 );
