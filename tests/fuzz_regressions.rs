@@ -427,20 +427,8 @@ fn a_model_exchange_state_the_importer_set_round_trips() {
         ("V2 above V_max", v1 + 1, 7000.0),
         ("delta beyond the stroke", 0, 0.03),
     ] {
-        let (a, _log_a, _cb_a) = Fmu::instantiate_with(guid, FMI2_MODEL_EXCHANGE, false);
-        let mut x = [0.0; N_STATES];
+        let (a, _log_a, _cb_a, mut x) = model_exchange_at_half_a_millisecond(None);
         unsafe {
-            assert_eq!(fmi2SetupExperiment(a, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
-            assert_eq!(fmi2EnterInitializationMode(a), Status::Ok);
-            assert_eq!(fmi2ExitInitializationMode(a), Status::Ok);
-            let mut info = std::mem::zeroed();
-            assert_eq!(fmi2NewDiscreteStates(a, &mut info), Status::Ok);
-            assert_eq!(fmi2EnterContinuousTimeMode(a), Status::Ok);
-            assert_eq!(fmi2SetTime(a, 0.0005), Status::Ok);
-            assert_eq!(
-                fmi2GetContinuousStates(a, x.as_mut_ptr(), N_STATES),
-                Status::Ok
-            );
             x[index] = value;
             assert_eq!(fmi2SetContinuousStates(a, x.as_ptr(), N_STATES), Status::Ok);
         }
@@ -842,23 +830,7 @@ fn controller_estimate_that_overflows_refuses_the_step() {
 #[test]
 fn model_exchange_values_that_overflow_are_a_discard() {
     use de_actuator::sim::N_STATES;
-    let guid = model_description::guid();
-    let (a, log, _cb) = Fmu::instantiate_with(guid, FMI2_MODEL_EXCHANGE, false);
-    let mut x = [0.0; N_STATES];
-    unsafe {
-        assert_eq!(fmi2SetupExperiment(a, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
-        assert_eq!(fmi2SetInteger(a, &vr("motion.mode"), 1, &3), Status::Ok);
-        assert_eq!(fmi2EnterInitializationMode(a), Status::Ok);
-        assert_eq!(fmi2ExitInitializationMode(a), Status::Ok);
-        let mut info = std::mem::zeroed();
-        assert_eq!(fmi2NewDiscreteStates(a, &mut info), Status::Ok);
-        assert_eq!(fmi2EnterContinuousTimeMode(a), Status::Ok);
-        assert_eq!(fmi2SetTime(a, 0.0005), Status::Ok);
-        assert_eq!(
-            fmi2GetContinuousStates(a, x.as_mut_ptr(), N_STATES),
-            Status::Ok
-        );
-    }
+    let (a, log, _cb, mut x) = model_exchange_at_half_a_millisecond(Some(3));
     let good = x;
     x[N_STATES - 2] = 1e160; // V1
     let outputs = [vr("F_int"), vr("delta_ddot"), vr("F_em1")];
@@ -918,4 +890,36 @@ fn a_state_whose_outputs_are_not_its_plant_state_is_refused() {
             "plant state holds 0.00009424638433144006",
         ],
     );
+}
+
+/// A plant Model Exchange instance in continuous-time mode at t = 0.5 ms (in motion mode
+/// `mode` when given), with its states.
+fn model_exchange_at_half_a_millisecond(
+    mode: Option<i32>,
+) -> (
+    Fmi2Component,
+    Box<common::Log>,
+    Box<CallbackFunctions>,
+    [f64; de_actuator::sim::N_STATES],
+) {
+    use de_actuator::sim::N_STATES;
+    let (a, log, cb) = Fmu::instantiate_with(model_description::guid(), FMI2_MODEL_EXCHANGE, false);
+    let mut x = [0.0; N_STATES];
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(a, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
+        if let Some(m) = mode {
+            assert_eq!(fmi2SetInteger(a, &vr("motion.mode"), 1, &m), Status::Ok);
+        }
+        assert_eq!(fmi2EnterInitializationMode(a), Status::Ok);
+        assert_eq!(fmi2ExitInitializationMode(a), Status::Ok);
+        let mut info = std::mem::zeroed();
+        assert_eq!(fmi2NewDiscreteStates(a, &mut info), Status::Ok);
+        assert_eq!(fmi2EnterContinuousTimeMode(a), Status::Ok);
+        assert_eq!(fmi2SetTime(a, 0.0005), Status::Ok);
+        assert_eq!(
+            fmi2GetContinuousStates(a, x.as_mut_ptr(), N_STATES),
+            Status::Ok
+        );
+    }
+    (a, log, cb, x)
 }
