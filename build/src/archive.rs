@@ -1,4 +1,4 @@
-//! Writing and reading the FMU's zip archive, reproducibly: the entries in a fixed order
+//! Writing and reading the zip archives (the FMUs and the SSP), reproducibly: the entries in a fixed order
 //! (`modelDescription.xml` first, then by name), each with the timestamp it is given (the
 //! build's stamp, never the clock) and fixed permissions, deflated.
 
@@ -35,7 +35,8 @@ pub fn write(out: &Path, entries: &[Entry]) -> Result<(), String> {
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    let tmp = out.with_extension("fmu.partial");
+    let ext = out.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let tmp = out.with_extension(format!("{ext}.partial"));
     let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     for e in sorted {

@@ -2,14 +2,15 @@
 //! shared library as DEActuator.fmu, named after DEController's model identifier: the GUID
 //! given to fmi2Instantiate selects the controller), and its documentation page.
 
+use crate::archive::{self, Entry};
+use crate::sbom;
+use crate::stamp::Stamp;
 use de_actuator::controller_fmu::{variables::VARIABLES, MODEL_IDENTIFIER};
 use de_actuator::model_description::controller as description;
 use de_actuator::model_description::xml_escape;
 use de_actuator::variables::{Causality, Kind};
 use std::fmt::Write as _;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use zip::write::SimpleFileOptions;
 
 const INTRO: &str = r#"
 <p><b>DEController</b> is the force controller of the dielectric-elastomer actuator of
@@ -76,34 +77,44 @@ fn page() -> String {
 
 /// Writes `dir/DEController.fmu` around the FMU library `binary` (and the Windows DLL
 /// `win64` and the universal macOS library `darwin64`, when they were built); returns its path.
+/// Like DEActuator.fmu, it carries the build's stamp (`generationTool` with the commit,
+/// `generationDateAndTime`, the zip entries' dates) and the bill of materials of its library.
 pub fn write(
     binary: &[u8],
     win64: Option<&[u8]>,
     darwin64: Option<&[u8]>,
     dir: &Path,
+    stamp: &Stamp,
+    sbom: &sbom::Sources,
 ) -> Result<PathBuf, String> {
     let out = dir.join(format!("{MODEL_IDENTIFIER}.fmu"));
-    let file = std::fs::File::create(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    let xml = description::xml();
-    let doc = page();
-    let mut entries: Vec<(String, &[u8])> = vec![
-        ("modelDescription.xml".into(), xml.as_bytes()),
-        (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), binary),
+    let time = stamp.zip_time()?;
+    let so = format!("binaries/linux64/{MODEL_IDENTIFIER}.so");
+    let entry = |name: String, data: Vec<u8>| Entry { name, data, time };
+    let mut entries = vec![
+        entry(
+            "modelDescription.xml".into(),
+            stamp.apply(&description::xml())?.into_bytes(),
+        ),
+        entry(so.clone(), binary.to_vec()),
+        entry("documentation/index.html".into(), page().into_bytes()),
+        entry(
+            "documentation/sbom.cdx.json".into(),
+            sbom.cyclonedx(&so)?.into_bytes(),
+        ),
     ];
     if let Some(dll) = win64 {
-        entries.push((format!("binaries/win64/{MODEL_IDENTIFIER}.dll"), dll));
+        entries.push(entry(
+            format!("binaries/win64/{MODEL_IDENTIFIER}.dll"),
+            dll.to_vec(),
+        ));
     }
     if let Some(dylib) = darwin64 {
-        entries.push((format!("binaries/darwin64/{MODEL_IDENTIFIER}.dylib"), dylib));
+        entries.push(entry(
+            format!("binaries/darwin64/{MODEL_IDENTIFIER}.dylib"),
+            dylib.to_vec(),
+        ));
     }
-    entries.push(("documentation/index.html".into(), doc.as_bytes()));
-    for (name, data) in entries {
-        zip.start_file(name.as_str(), opts)
-            .map_err(|e| e.to_string())?;
-        zip.write_all(data).map_err(|e| e.to_string())?;
-    }
-    zip.finish().map_err(|e| e.to_string())?;
+    archive::write(&out, &entries)?;
     Ok(out)
 }

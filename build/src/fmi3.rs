@@ -4,13 +4,14 @@
 //! (`terminalsAndIcons/icon.png`, and `model.png`, which the documentation page shows) and the
 //! reference result of the default experiment.
 
+use crate::archive::{self, Entry};
 use crate::reference::Reference;
+use crate::sbom;
+use crate::stamp::Stamp;
 use de_actuator::fmi3::model_description as md3;
 use de_actuator::model_description::MODEL_IDENTIFIER;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use zip::write::SimpleFileOptions;
 
 /// Checks, through the driver, that the library exports every fmi3 function
 /// ([`de_actuator_driver::fmi3::FUNCTIONS`]) and that fmi3GetVersion says "3.0".
@@ -26,55 +27,71 @@ pub struct Binaries<'a> {
     pub darwin: &'a [(String, Vec<u8>)],
 }
 
+/// What the FMI 3.0 archive shares with the FMI 2.0 one: the documentation, the icon, the
+/// reference result, the build's stamp (`generationTool` with the commit,
+/// `generationDateAndTime`, the zip entries' dates) and the bill of materials of the library.
+pub struct Shared<'a> {
+    pub docs: &'a [(String, Vec<u8>)],
+    pub icon: &'a [u8],
+    pub reference: &'a Reference,
+    pub stamp: &'a Stamp,
+    pub sbom: &'a sbom::Sources,
+}
+
 /// Writes `DEActuator-fmi3.fmu` into `dir` and returns its path.
 pub fn package(
     lib: &Path,
     dir: &Path,
     binaries: &Binaries,
-    docs: &[(String, Vec<u8>)],
-    icon: &[u8],
-    reference: &Reference,
+    shared: &Shared,
 ) -> Result<PathBuf, String> {
     check_exports(lib)?;
     let out = dir.join(format!("{MODEL_IDENTIFIER}-fmi3.fmu"));
-    let xml = md3::xml();
-    let file = std::fs::File::create(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    let ls_ref = reference.ls_ref_files();
-    let mut entries: Vec<(String, &[u8])> = vec![
-        ("modelDescription.xml".into(), xml.as_bytes()),
-        (
-            format!("binaries/x86_64-linux/{MODEL_IDENTIFIER}.so"),
-            binaries.linux,
+    let time = shared.stamp.zip_time()?;
+    let entry = |name: String, data: &[u8]| Entry {
+        name,
+        data: data.to_vec(),
+        time,
+    };
+    let so = format!("binaries/x86_64-linux/{MODEL_IDENTIFIER}.so");
+    let mut entries = vec![
+        entry(
+            "modelDescription.xml".into(),
+            shared.stamp.apply(&md3::xml())?.as_bytes(),
+        ),
+        entry(so.clone(), binaries.linux),
+        entry(
+            "documentation/sbom.cdx.json".into(),
+            shared.sbom.cyclonedx(&so)?.as_bytes(),
         ),
     ];
     if let Some(dll) = binaries.win64 {
-        entries.push((
+        entries.push(entry(
             format!("binaries/x86_64-windows/{MODEL_IDENTIFIER}.dll"),
             dll,
         ));
     }
     // The thin macOS libraries (`aarch64-darwin`, `x86_64-darwin`), when they were built.
     for (folder, dylib) in binaries.darwin {
-        entries.push((
+        entries.push(entry(
             format!("binaries/{folder}/{MODEL_IDENTIFIER}.dylib"),
-            dylib.as_slice(),
+            dylib,
         ));
     }
     entries.extend([
-        ("terminalsAndIcons/icon.png".into(), icon),
+        entry("terminalsAndIcons/icon.png".into(), shared.icon),
         // The documentation page shows it from the root, as in the FMI 2.0 archive.
-        ("model.png".into(), icon),
+        entry("model.png".into(), shared.icon),
     ]);
-    entries.extend(docs.iter().map(|(n, d)| (n.clone(), d.as_slice())));
-    entries.extend(ls_ref.iter().map(|(n, d)| (n.clone(), d.as_slice())));
-    for (name, data) in entries {
-        zip.start_file(name.as_str(), opts)
-            .map_err(|e| e.to_string())?;
-        zip.write_all(data).map_err(|e| e.to_string())?;
-    }
-    zip.finish().map_err(|e| e.to_string())?;
+    entries.extend(shared.docs.iter().map(|(n, d)| entry(n.clone(), d)));
+    entries.extend(
+        shared
+            .reference
+            .ls_ref_files()
+            .iter()
+            .map(|(n, d)| entry(n.clone(), d)),
+    );
+    archive::write(&out, &entries)?;
     Ok(out)
 }
 

@@ -199,10 +199,10 @@ fn run() -> Result<Option<PathBuf>, String> {
         "binaries/{platform}/{}.{ext}",
         model_description::MODEL_IDENTIFIER
     );
-    let sbom = sbom::cyclonedx(&root, &so)?;
+    let sbom = sbom::Sources::of(&root)?;
     entries.push(entry(
         "documentation/sbom.cdx.json".into(),
-        sbom.into_bytes(),
+        sbom.cyclonedx(&so)?.into_bytes(),
     ));
     archive::write(&out, &entries)?;
     // The controller FMU (the same library) and the SSP bench, beside the plant.
@@ -212,8 +212,10 @@ fn run() -> Result<Option<PathBuf>, String> {
         win64.as_deref(),
         darwin.as_ref().map(|d| d.controller.as_slice()),
         dir,
+        &stamp,
+        &sbom,
     )?;
-    let bench = ssp::write(&out, &controller, dir)?;
+    let bench = ssp::write(&out, &controller, dir, &stamp)?;
     eprintln!("wrote {} and {}", controller.display(), bench.display());
     // The FMI 3.0 FMU beside it, from the same binary and reference run.
     let fmi3_fmu = fmi3::package(
@@ -224,9 +226,13 @@ fn run() -> Result<Option<PathBuf>, String> {
             win64: win64.as_deref(),
             darwin: darwin.as_ref().map_or(&[][..], |d| d.thin.as_slice()),
         },
-        &documentation::files(),
-        &icon::png(),
-        &reference,
+        &fmi3::Shared {
+            docs: &documentation::files(),
+            icon: &icon::png(),
+            reference: &reference,
+            stamp: &stamp,
+            sbom: &sbom,
+        },
     )?;
     eprintln!("wrote {}", fmi3_fmu.display());
     if opts.cross_check {

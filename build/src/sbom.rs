@@ -235,36 +235,64 @@ fn run(cmd: &mut Command) -> Result<String, String> {
     String::from_utf8(out.stdout).map_err(|e| e.to_string())
 }
 
-/// The SBOM of the FMU crate's library as built in `root`, `binary` its path in the FMU.
-pub fn cyclonedx(root: &Path, binary: &str) -> Result<String, String> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
-    let vv = run(Command::new(&rustc).arg("-vV"))?;
-    let field = |k: &str| {
-        vv.lines()
-            .find_map(|l| l.strip_prefix(k))
-            .map(|v| v.trim().to_string())
-            .ok_or_else(|| format!("`rustc -vV` prints no {k}"))
-    };
-    let (host, release) = (field("host:")?, field("release:")?);
-    let tree = run(Command::new(&cargo).current_dir(root).args([
-        "tree",
-        "--quiet",
-        "-p",
-        "de-actuator",
-        "-e",
-        "normal,no-proc-macro",
-        "--target",
-        &host,
-        "--prefix",
-        "depth",
-        "--format",
-        "{p}|{l}|{r}",
-    ]))?;
-    let graph = parse_tree(&tree)?;
-    let lock =
-        std::fs::read_to_string(root.join("Cargo.lock")).map_err(|e| format!("Cargo.lock: {e}"))?;
-    document(&graph, &lock_checksums(&lock), &release, &host, binary)
+/// What every SBOM of one build is made of, read once: the crate graph, the checksums of
+/// `Cargo.lock` and the toolchain. Each FMU carries the same library under its own path, so
+/// each gets its own document from these ([`Sources::cyclonedx`]).
+pub struct Sources {
+    graph: Graph,
+    checksums: BTreeMap<(String, String), String>,
+    release: String,
+    host: String,
+}
+
+impl Sources {
+    /// The sources of the FMU crate's library as built in `root`.
+    pub fn of(root: &Path) -> Result<Self, String> {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+        let vv = run(Command::new(&rustc).arg("-vV"))?;
+        let field = |k: &str| {
+            vv.lines()
+                .find_map(|l| l.strip_prefix(k))
+                .map(|v| v.trim().to_string())
+                .ok_or_else(|| format!("`rustc -vV` prints no {k}"))
+        };
+        let (host, release) = (field("host:")?, field("release:")?);
+        let tree = run(Command::new(&cargo).current_dir(root).args([
+            "tree",
+            "--quiet",
+            "-p",
+            "de-actuator",
+            "-e",
+            "normal,no-proc-macro",
+            "--target",
+            &host,
+            "--prefix",
+            "depth",
+            "--format",
+            "{p}|{l}|{r}",
+        ]))?;
+        let graph = parse_tree(&tree)?;
+        let lock = std::fs::read_to_string(root.join("Cargo.lock"))
+            .map_err(|e| format!("Cargo.lock: {e}"))?;
+        Ok(Sources {
+            graph,
+            checksums: lock_checksums(&lock),
+            release,
+            host,
+        })
+    }
+
+    /// The SBOM of the library at `binary` inside its FMU.
+    pub fn cyclonedx(&self, binary: &str) -> Result<String, String> {
+        document(
+            &self.graph,
+            &self.checksums,
+            &self.release,
+            &self.host,
+            binary,
+        )
+    }
 }
 
 #[cfg(test)]

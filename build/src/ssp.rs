@@ -22,10 +22,10 @@
 //! 1 ms step, without which OMSimulator cannot tell the system type and aborts. Other tools
 //! skip annotations of types they do not know.
 
+use crate::archive::{self, Entry};
+use crate::stamp::Stamp;
 use std::fmt::Write as _;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use zip::write::SimpleFileOptions;
 
 const NS: &str = "xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
                   xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
@@ -251,8 +251,14 @@ fn open_loop() -> Vec<(String, String, String)> {
     out
 }
 
-/// Writes `dir/DEActuatorBench.ssp` around the two FMUs; returns its path.
-pub fn write(plant_fmu: &Path, controller_fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
+/// Writes `dir/DEActuatorBench.ssp` around the two FMUs; returns its path. Its entries carry
+/// the date of the build's stamp, as the FMUs' do.
+pub fn write(
+    plant_fmu: &Path,
+    controller_fmu: &Path,
+    dir: &Path,
+    stamp: &Stamp,
+) -> Result<PathBuf, String> {
     let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
     let plant = read(plant_fmu)?;
     let controller = read(controller_fmu)?;
@@ -276,14 +282,11 @@ pub fn write(plant_fmu: &Path, controller_fmu: &Path, dir: &Path) -> Result<Path
         entries.push((format!("resources/{stem}.ssv"), text.into_bytes()));
     }
     let out = dir.join(FILE_NAME);
-    let file = std::fs::File::create(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let deflate = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    for (name, data) in entries {
-        zip.start_file(name.as_str(), deflate)
-            .map_err(|e| e.to_string())?;
-        zip.write_all(&data).map_err(|e| e.to_string())?;
-    }
-    zip.finish().map_err(|e| e.to_string())?;
+    let time = stamp.zip_time()?;
+    let entries: Vec<Entry> = entries
+        .into_iter()
+        .map(|(name, data)| Entry { name, data, time })
+        .collect();
+    archive::write(&out, &entries)?;
     Ok(out)
 }

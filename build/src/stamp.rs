@@ -86,6 +86,11 @@ impl Stamp {
         format!("{y:04}-{mo:02}-{d:02}T{h:02}:{mi:02}:{s:02}Z")
     }
 
+    /// The zip entries' date: the same instant (the zip format's two-second resolution).
+    pub fn zip_time(&self) -> Result<zip::DateTime, String> {
+        crate::archive::zip_time(self.civil())
+    }
+
     /// `generationTool`: the crate and version, and the commit.
     pub fn tool(&self) -> String {
         let base = format!("de-actuator {}", de_actuator::model_description::VERSION);

@@ -6,6 +6,8 @@ import re
 import subprocess
 import zipfile
 
+import pytest
+
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
@@ -25,25 +27,50 @@ def git(*args):
     return subprocess.run(["git", "-C", str(ROOT), *args], check=True, capture_output=True, text=True).stdout.strip()
 
 
-def test_packaged_model_description_is_the_checked_in_one_stamped_with_the_commit():
-    """The packaged modelDescription is the checked-in one plus generationTool (with the commit)
-    and generationDateAndTime from SOURCE_DATE_EPOCH or the commit time, never the clock."""
-    packaged = zipfile.ZipFile(FMU_PATH).read("modelDescription.xml").decode()
+# Every archive `cargo fmu` writes, and the checked-in modelDescription of each FMU.
+FMUS = {
+    "DEActuator.fmu": "modelDescription/modelDescription.xml",
+    "DEActuator-fmi3.fmu": "modelDescription/fmi3/modelDescription.xml",
+    "DEController.fmu": "modelDescription/controller/modelDescription.xml",
+}
+ARCHIVES = [*FMUS, "DEActuatorBench.ssp"]
+
+
+def build_epoch():
+    return int(os.environ.get("SOURCE_DATE_EPOCH") or git("log", "-1", "--format=%ct", "HEAD"))
+
+
+@pytest.mark.parametrize("fmu", FMUS)
+def test_packaged_model_description_is_the_checked_in_one_stamped_with_the_commit(fmu):
+    """The packaged modelDescription of each FMU is its checked-in one plus generationTool (with
+    the commit) and generationDateAndTime from SOURCE_DATE_EPOCH or the commit time, never the
+    clock."""
+    packaged = zipfile.ZipFile(FMU_PATH.with_name(fmu)).read("modelDescription.xml").decode()
     m = re.search(r' generationTool="de-actuator ([^" ]+) \(commit ([0-9a-f]{12})(\+modified)?\)" '
                   r'generationDateAndTime="([^"]+)"', packaged)
     assert m, packaged[:600]
     version, commit, modified, when = m.groups()
-    checked_in = (ROOT / "modelDescription" / "modelDescription.xml").read_text()
+    checked_in = (ROOT / FMUS[fmu]).read_text()
     assert packaged.replace(m.group(0), f' generationTool="de-actuator {version}"') == checked_in
     assert commit == git("rev-parse", "--short=12", "HEAD")
     assert bool(modified) == bool(git("status", "--porcelain", "--untracked-files=no"))
-    epoch = int(os.environ.get("SOURCE_DATE_EPOCH") or git("log", "-1", "--format=%ct", "HEAD"))
-    expected = datetime.datetime.fromtimestamp(epoch, datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    expected = datetime.datetime.fromtimestamp(build_epoch(), datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     assert when == expected
-    # The zip entries carry the same date (the zip format's two-second resolution).
-    for info in zipfile.ZipFile(FMU_PATH).infolist():
+
+
+@pytest.mark.parametrize("archive", ARCHIVES)
+def test_every_zip_entry_carries_the_build_date(archive):
+    """The zip entries of every archive carry the build's date (the zip format's two-second
+    resolution), not the clock's nor zip's 1980 default; each is a file of mode 0644, and in each
+    FMU the modelDescription comes first."""
+    epoch = build_epoch()
+    infos = zipfile.ZipFile(FMU_PATH.with_name(archive)).infolist()
+    for info in infos:
         stamped = datetime.datetime(*info.date_time, tzinfo=datetime.timezone.utc).timestamp()
-        assert epoch - 2 < stamped <= epoch, info.filename
+        assert epoch - 2 < stamped <= epoch, (archive, info.filename, info.date_time)
+        assert info.external_attr >> 16 == 0o100644, (archive, info.filename, oct(info.external_attr >> 16))
+    if archive in FMUS:
+        assert infos[0].filename == "modelDescription.xml"
 
 
 def test_model_description_content():

@@ -81,6 +81,37 @@ def test_the_sbom_is_valid_cyclonedx_1_5():
             assert not errors, (c["name"], lic["expression"], errors)
 
 
+# The library's path in each FMU: the same library, named after each FMU's model identifier.
+BINARY_OF = {
+    "DEActuator.fmu": "binaries/linux64/DEActuator.so",
+    "DEActuator-fmi3.fmu": "binaries/x86_64-linux/DEActuator.so",
+    "DEController.fmu": "binaries/linux64/DEController.so",
+}
+
+
+@pytest.mark.parametrize("fmu", BINARY_OF)
+def test_every_fmu_carries_the_sbom_of_its_own_library(fmu, sbom):
+    """Each FMU carries the bill of materials of the library it ships, naming that library's
+    path in it; the library is the same in all three, so apart from that path the documents
+    are the plant's (whose content the other tests check), and each is valid CycloneDX 1.5."""
+    with zipfile.ZipFile(FMU_PATH.with_name(fmu)) as z:
+        names = z.namelist()
+        assert SBOM in names, f"{SBOM} is not in {fmu}"
+        text = z.read(SBOM).decode()
+        binary = z.read(BINARY_OF[fmu])
+        with zipfile.ZipFile(FMU_PATH) as plant:
+            assert binary == plant.read(BINARY_OF["DEActuator.fmu"]), "not the plant's library"
+    assert JsonStrictValidator(SchemaVersion.V1_5).validate_str(text) is None
+    doc = json.loads(text)
+    props = {p["name"]: p["value"] for p in doc["metadata"]["component"]["properties"]}
+    assert props["de-actuator:binary"] == BINARY_OF[fmu]
+    assert props["de-actuator:binary"] in names
+    for p in doc["metadata"]["component"]["properties"]:
+        if p["name"] == "de-actuator:binary":
+            p["value"] = BINARY_OF["DEActuator.fmu"]
+    assert doc == sbom
+
+
 def lock():
     return tomllib.loads((ROOT / "Cargo.lock").read_text())["package"]
 
