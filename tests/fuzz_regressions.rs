@@ -584,7 +584,8 @@ fn controller_state_with_too_short_reference_period_is_refused() {
 /// `x V^2` (eq 2) once the driver's voltage is past about 6.7e154 V (at x = 2d = 0.04 m). The same values set through
 /// fmi2SetReal did the same. The largest Maxwell force, at `V_max` and the far end of the
 /// stroke `x = 2d`, must be finite: ExitInitializationMode refuses, naming V_max and eq 2; just
-/// below the bound the run initializes and steps with finite outputs.
+/// below the bound the run initializes and its twenty 1 ms steps return fmi2OK with finite
+/// outputs.
 #[test]
 fn v_max_whose_maxwell_force_overflows_is_refused() {
     let absurd = [
@@ -613,21 +614,17 @@ fn v_max_whose_maxwell_force_overflows_is_refused() {
             "{m}"
         );
     }
-    // Below the bound (2d V^2 = 4e306 is finite), the run starts and its steps stay finite.
+    // Below the bound (2d V^2 = 4e306 is finite), the run starts and every step is OK and finite.
     let f = Fmu::new();
     assert_eq!(f.setup(0.0), Status::Ok);
     assert_eq!(f.set_real("V_max", 1e154), Status::Ok);
     assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
     assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, Status::Ok);
-    let mut t = 0.0;
-    for _ in 0..20 {
+    for k in 0..20 {
+        let t = f64::from(k) * 1e-3;
         let s = f.step(t, 1e-3);
-        assert!(matches!(s, Status::Ok | Status::Discard), "{s:?}");
-        outputs_finite(&f).unwrap_or_else(|e| panic!("after a step to {}: {s:?}: {e}", t + 1e-3));
-        if s == Status::Discard {
-            break;
-        }
-        t += 1e-3;
+        assert_eq!(s, Status::Ok, "the step from {t} s: {:?}", f.messages());
+        outputs_finite(&f).unwrap_or_else(|e| panic!("after a step to {}: {e}", t + 1e-3));
     }
     // The finding's input: the state, saved in Initialization Mode before the run, is
     // accepted (its parameters are checked when the run is built), and the run it would
@@ -720,7 +717,7 @@ fn a_step_whose_force_overflows_is_discarded_with_finite_outputs() {
 /// The profile's counterpart of finding 11: with `m = 1e307` kg, the profile's inertial force
 /// `m A (2 pi f)^2` overflows at A = 0.01 m and f = 10 Hz (3.9e308 N). ExitInitializationMode
 /// refuses it, naming m, the amplitude and the frequency; at f = 1 Hz (3.9e306 N) the run
-/// starts and its steps stay finite.
+/// starts and its twenty 1 ms steps return fmi2OK with finite outputs.
 #[test]
 fn a_profile_whose_inertial_force_overflows_is_refused() {
     for (frequency, ok) in [(10.0, false), (1.0, true)] {
@@ -750,16 +747,11 @@ fn a_profile_whose_inertial_force_overflows_is_refused() {
             continue;
         }
         assert_eq!(exit, Status::Ok, "{:?}", f.messages());
-        let mut t = 0.0;
-        for _ in 0..20 {
+        for k in 0..20 {
+            let t = f64::from(k) * 1e-3;
             let s = f.step(t, 1e-3);
-            assert!(matches!(s, Status::Ok | Status::Discard), "{s:?}");
-            outputs_finite(&f)
-                .unwrap_or_else(|e| panic!("after a step to {}: {s:?}: {e}", t + 1e-3));
-            if s == Status::Discard {
-                break;
-            }
-            t += 1e-3;
+            assert_eq!(s, Status::Ok, "the step from {t} s: {:?}", f.messages());
+            outputs_finite(&f).unwrap_or_else(|e| panic!("after a step to {}: {e}", t + 1e-3));
         }
     }
 }
