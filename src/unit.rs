@@ -181,11 +181,11 @@ impl Unit {
     pub fn output_derivatives(
         &mut self,
         vrs: &[u32],
-        order: i32,
+        orders: &[i32],
         out: &mut [f64],
     ) -> Result<(), CoreError> {
         self.plant("output derivatives (maxOutputDerivativeOrder = 0)")?
-            .output_derivatives(vrs, order, out)
+            .output_derivatives(vrs, orders, out)
     }
 
     /// One communication step; the controller never stops early.

@@ -860,3 +860,29 @@ fn a_passed_time_event_is_told_when_it_happens() {
     assert_eq!(unsafe { fmi3SetTime(b.c, te) }, Status::Ok);
     assert_eq!(completed(Status::Ok), 0);
 }
+
+/// fmi3GetOutputDerivatives checks every value reference, order and rate before it writes:
+/// with m = 1e307 kg, A = 10 mm and f = 5 Hz the profile's dF_int/dt = m A (2 pi f)^3 is
+/// infinite although every value is finite (value_paths.rs has the FMI 2.0 case). The call
+/// is refused naming F_int, and the caller's array is untouched; delta's rate alone is given.
+#[test]
+fn an_output_derivative_that_overflows_is_refused_and_nothing_is_written() {
+    let reals = [
+        ("m", 1e307),
+        ("motion.amplitude", 0.01),
+        ("motion.frequency", 5.0),
+    ];
+    let f = Fmu3::started(false, &reals, &[], false);
+    assert_eq!(f.step(0.0, 1e-3).0, Status::Ok, "{:?}", f.messages());
+    let refs = [vr("delta"), vr("F_int")];
+    let mut d = [7.0, 7.0];
+    let s = unsafe {
+        fmi3GetOutputDerivatives(f.c, refs.as_ptr(), 2, [1, 1].as_ptr(), d.as_mut_ptr(), 2)
+    };
+    f.refused(s, &["the derivative of F_int at t = 0.001 s", "not finite"]);
+    assert_eq!(d, [7.0, 7.0], "written");
+    let s =
+        unsafe { fmi3GetOutputDerivatives(f.c, refs.as_ptr(), 1, [1].as_ptr(), d.as_mut_ptr(), 1) };
+    assert_eq!(s, Status::Ok, "{:?}", f.messages());
+    assert!(d[0].is_finite() && d[0] != 7.0 && d[1] == 7.0, "{d:?}");
+}

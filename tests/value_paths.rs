@@ -110,6 +110,58 @@ fn output_derivatives_refuse_what_is_not_an_output() {
     assert!(f.last_message().contains("order 2"), "{}", f.last_message());
 }
 
+/// Absurd but finite parameters can overflow a rate that no value overflows: the profile's
+/// `m A (2 pi f)^2` is bounded at initialization (finite at m = 1e307 kg, A = 10 mm, f = 5 Hz:
+/// 9.9e306 N), but `dF_int/dt = m A (2 pi f)^3` is 3.1e308 N/s there, which is infinite; and
+/// the triangle reference of 1e303 N over a 1 us period falls at 4 A / P = 4e309 N/s. The call
+/// is refused with fmi2Error naming the output and the time, nothing is written, and the
+/// other outputs' rates (and the run) go on.
+#[test]
+fn output_derivatives_that_overflow_are_refused_and_write_nothing() {
+    let cases: [Case; 2] = [
+        (
+            "F_int",
+            vec![
+                ("m", 1e307),
+                ("motion.amplitude", 0.01),
+                ("motion.frequency", 5.0),
+            ],
+            vec![],
+        ),
+        (
+            "F_ref",
+            vec![("reference.amplitude", 1e303), ("reference.period", 1e-6)],
+            vec![],
+        ),
+    ];
+    for (name, reals, ints) in &cases {
+        let f = if *name == "F_ref" {
+            Fmu::started(reals, ints)
+        } else {
+            Fmu::open_loop(reals, ints)
+        };
+        let t = 2.5e-7;
+        assert_eq!(f.step(0.0, t), Status::Ok, "{name}: {:?}", f.messages());
+        let refs = [vr("delta"), vr(name)];
+        let mut d = [7.0, 7.0];
+        let s = unsafe {
+            fmi2GetRealOutputDerivatives(f.c, refs.as_ptr(), 2, [1, 1].as_ptr(), d.as_mut_ptr())
+        };
+        assert_eq!(s, Status::Error, "{name}");
+        assert_eq!(d, [7.0, 7.0], "{name}: written");
+        let m = f.last_message();
+        assert!(
+            m.contains(&format!("the derivative of {name} at t = {t} s is"))
+                && m.contains("not finite")
+                && m.contains("nothing was written"),
+            "{m}"
+        );
+        // The other rates are answered, and the run goes on.
+        assert!(derivative(&f, "delta").is_finite(), "{name}");
+        assert_eq!(f.step(t, 1e-3), Status::Ok, "{name}: {:?}", f.messages());
+    }
+}
+
 #[test]
 fn input_derivatives_of_held_inputs_are_ignored_with_a_warning() {
     let f = Fmu::open_loop(&[], &[("motion.mode", 2)]);

@@ -376,6 +376,14 @@ pub enum CoreError {
         name: &'static str,
         value: f64,
     },
+    /// Co-Simulation: the first derivative of an output (`name`) at the current time is not
+    /// finite: the parameters or input derivatives make it overflow, such as the triangle's
+    /// 4 A / P (eq 17's reference) or the profile's m A (2 pi f)^3 in dF_int/dt (eq 14).
+    RateNotFinite {
+        name: &'static str,
+        value: f64,
+        t: f64,
+    },
     /// Model Exchange: the integrator passed a time event without stopping at it.
     MissedEvent {
         event: f64,
@@ -426,6 +434,11 @@ impl fmt::Display for CoreError {
                 f,
                 "the model cannot be evaluated at these states: {name} = {value} is not \
                  finite there; reduce the step"
+            ),
+            CoreError::RateNotFinite { name, value, t } => write!(
+                f,
+                "the derivative of {name} at t = {t} s is {value}, not finite: the parameters \
+                 or input derivatives make it overflow; nothing was written"
             ),
             CoreError::MissedEvent { event, t } => write!(
                 f,

@@ -542,16 +542,18 @@ impl Model {
         Ok(ignored)
     }
 
-    /// First derivatives of Real outputs (Co-Simulation): continuous outputs answer their
-    /// rate, sampled ones 0.
+    /// First derivatives of Real outputs (Co-Simulation), `orders[k]` the order asked of
+    /// `vrs[k]`: continuous outputs answer their rate, sampled ones 0. The rates are
+    /// evaluated once; the references, the orders and the rates are all checked before
+    /// anything is written.
     pub fn output_derivatives(
         &self,
         vrs: &[u32],
-        order: i32,
+        orders: &[i32],
         out: &mut [f64],
     ) -> Result<(), CoreError> {
         Self::resolve(vrs, BaseType::Real)?;
-        if order != 1 {
+        if let Some(&order) = orders.iter().find(|&&o| o != 1) {
             return Err(ValueError::Order {
                 order,
                 supported: "maxOutputDerivativeOrder = 1",
@@ -560,14 +562,28 @@ impl Model {
         }
         let sim = self.sim.as_ref().ok_or(CoreError::NoRun)?;
         let d = sim.output_derivatives(&self.inputs(sim.time()));
-        for (o, &v) in out.iter_mut().zip(vrs) {
-            match REAL_OUTPUTS.iter().find(|(w, _)| *w == v) {
-                Some((_, get)) => *o = get(&d),
-                None => {
-                    let name = vars::by_vr(v).map_or("?", |v| v.name);
-                    return Err(ValueError::NotAnOutput(name).into());
-                }
+        let name = |v: u32| vars::by_vr(v).map_or("?", |v| v.name);
+        let rate = |v: u32| {
+            REAL_OUTPUTS
+                .iter()
+                .find(|(w, _)| *w == v)
+                .map(|(_, get)| get(&d))
+                .ok_or_else(|| CoreError::from(ValueError::NotAnOutput(name(v))))
+        };
+        // Every reference an output and every rate finite before anything is written: absurd
+        // but finite parameters or input derivatives can overflow a rate (RateNotFinite).
+        for &v in vrs {
+            let value = rate(v)?;
+            if !value.is_finite() {
+                return Err(CoreError::RateNotFinite {
+                    name: name(v),
+                    value,
+                    t: sim.time(),
+                });
             }
+        }
+        for (o, &v) in out.iter_mut().zip(vrs) {
+            *o = rate(v)?;
         }
         Ok(())
     }

@@ -325,13 +325,7 @@ instance_fn!(
         else {
             return bad_array(inst, f, "vr, order or value", n);
         };
-        for k in 0..n {
-            let s = inst.get_output_derivatives(&vrs[k..k + 1], orders[k], &mut out[k..k + 1]);
-            if s >= Status::Error {
-                return s;
-            }
-        }
-        Status::Ok
+        inst.get_output_derivatives(vrs, orders, out)
     }
 );
 

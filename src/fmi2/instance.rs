@@ -213,8 +213,13 @@ impl Instance {
     }
 
     /// fmi2GetRealOutputDerivatives, one order.
-    pub fn get_output_derivatives(&mut self, vrs: &[u32], order: i32, out: &mut [f64]) -> Status {
-        let r = self.model.output_derivatives(vrs, order, out);
+    pub fn get_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        out: &mut [f64],
+    ) -> Status {
+        let r = self.model.output_derivatives(vrs, orders, out);
         self.status(Func::GetRealOutputDerivatives, r)
     }
 

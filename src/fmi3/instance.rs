@@ -306,16 +306,26 @@ impl Instance {
                 vrs.len()
             ));
         }
-        for k in 0..vrs.len() {
-            let vr = match self.scalar(f, vrs[k]) {
-                Ok(v) => v,
-                Err(s) => return s,
-            };
-            let r = self
-                .model
-                .output_derivatives(&[vr], orders[k], &mut out[k..k + 1]);
-            if let Err(e) = r {
-                return self.fail(f, e);
+        // Two passes, so that nothing is written unless every value reference, order and
+        // rate is valid (an absurd parameter can overflow one rate: RateNotFinite).
+        for write in [false, true] {
+            for k in 0..vrs.len() {
+                let vr = match self.scalar(f, vrs[k]) {
+                    Ok(v) => v,
+                    Err(s) => return s,
+                };
+                let mut trial = [0.0];
+                let dest = if write {
+                    &mut out[k..k + 1]
+                } else {
+                    &mut trial
+                };
+                let r = self
+                    .model
+                    .output_derivatives(&[vr], &orders[k..k + 1], dest);
+                if let Err(e) = r {
+                    return self.fail(f, e);
+                }
             }
         }
         Status::Ok
