@@ -711,11 +711,20 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
             let vr = v.get(is_ctl(w, i));
             let mut x = 0.0;
             let ok = allowed(w, i, Func::GetRealOutputDerivatives);
-            check(
+            let s = check(
                 unsafe { fmi2GetRealOutputDerivatives(comp(w, i), &vr, 1, &order, &mut x) },
                 ok,
                 "getRealOutputDerivatives",
             )?;
+            // A rate is answered only when it is finite; a refusal writes nothing.
+            ensure!(
+                s != Status::Ok || x.is_finite(),
+                "getRealOutputDerivatives of {vr}: OK with {x}"
+            );
+            ensure!(
+                s == Status::Ok || x == 0.0,
+                "getRealOutputDerivatives of {vr}: {s:?}, and {x} written"
+            );
         }
         Op::GetState(i, k) => {
             let ok = allowed(w, i, Func::GetFmuState);
