@@ -6,7 +6,7 @@ use super::config::validate;
 use super::error::{CoreError, StepError, ValueError};
 use super::table::{check_step, table_model, Table};
 use super::values::{
-    inputs_of, write_finite_step_outputs, write_outputs, write_step_outputs,
+    inputs_of, output_not_finite, write_finite_step_outputs, write_outputs, write_step_outputs,
     write_stopped_step_outputs, Value, Values, REAL_OUTPUTS,
 };
 use crate::control::PassedOver;
@@ -434,15 +434,8 @@ impl Model {
             // The importer may set any finite states, and what they give may overflow (a
             // voltage of 1e160 V in F_em = k_em x V^2, eq 2): no value of the run is read
             // that is not finite.
-            if let Some((v, value)) = REAL_OUTPUTS
-                .iter()
-                .map(|(v, _)| (*v, self.values.real(*v)))
-                .find(|(_, x)| !x.is_finite())
-            {
-                return Err(CoreError::NotFiniteAt {
-                    name: vars::by_vr(v).map_or("?", |x| x.name),
-                    value,
-                });
+            if let Some((name, value)) = output_not_finite(&self.values) {
+                return Err(CoreError::NotFiniteAt { name, value });
             }
         }
         Ok(())
@@ -787,11 +780,11 @@ impl Model {
         let der = sim
             .me_derivatives(&self.inputs(sim.time()))
             .map_err(CoreError::Evaluation)?;
-        if let Some(k) = der.iter().position(|d| !d.is_finite()) {
-            return Err(CoreError::NotFiniteAt {
-                name: vars::by_vr(vr::DER_FIRST + k as u32).map_or("?", |x| x.name),
-                value: der[k],
-            });
+        // 0 x is 0 for a finite x and NaN otherwise: one test for the eight.
+        let z = |x: f64| x * 0.0;
+        let [a, b, c, d, e, f, g, h] = der;
+        if (((z(a) + z(b)) + (z(c) + z(d))) + ((z(e) + z(f)) + (z(g) + z(h)))).is_nan() {
+            return Err(derivative_not_finite(&der));
         }
         out.copy_from_slice(&der);
         Ok(())
@@ -975,6 +968,17 @@ table_model! {
         if let Value::Real(_) = value {
             self.derivs[index] = [0.0; 2];
         }
+    }
+}
+
+/// The first state derivative of `der` that is not finite, as the error that names it.
+#[cold]
+#[inline(never)]
+fn derivative_not_finite(der: &[f64; N_STATES]) -> CoreError {
+    let k = der.iter().position(|d| !d.is_finite()).unwrap_or(0);
+    CoreError::NotFiniteAt {
+        name: vars::by_vr(vr::DER_FIRST + k as u32).map_or("?", |x| x.name),
+        value: der[k],
     }
 }
 

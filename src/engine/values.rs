@@ -331,6 +331,24 @@ pub fn write_stopped_step_outputs(values: &mut Values, sim: &Simulation, inputs:
     let _ = write_finite_outputs(values, &sim.outputs(inputs));
 }
 
+/// The first Real output held in `values` that is not finite, if one is not (its name and
+/// value): one test for all of them (0 x is 0 for a finite x and NaN otherwise).
+pub fn output_not_finite(values: &Values) -> Option<OutputNotFinite> {
+    let z = REAL_OUTPUT_INDEX.iter().fold(0.0, |a, &i| {
+        a + values.reals.get(i).map_or(0.0, |x| x * 0.0)
+    });
+    if !z.is_nan() {
+        return None;
+    }
+    REAL_OUTPUT_INDEX
+        .iter()
+        .zip(REAL_OUTPUTS)
+        .find_map(|(&i, (v, _))| {
+            let x = values.reals.get(i).copied().unwrap_or(0.0);
+            (!x.is_finite()).then(|| (vars::by_vr(*v).map_or("?", |var| var.name), x))
+        })
+}
+
 /// Writes each Real output of `o` that is finite and every Boolean output; returns the first
 /// Real output that is not finite (kept at its last value), if one is not.
 #[cold]
