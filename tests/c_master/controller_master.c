@@ -117,11 +117,14 @@ static void table(void) {
     check(R_TABLE, fmi.ExitInitializationMode(x->c) == fmi2Error, "fmi2ExitInitializationMode in instantiated");
     check(R_TABLE, init(x, 0), "instantiated -> initializationMode -> stepComplete");
     check(R_TABLE, fmi.EnterInitializationMode(x->c) == fmi2Error, "fmi2EnterInitializationMode in stepComplete");
-    check(R_TABLE, fmi.SetTime(x->c, 0.0) == fmi2Error, "fmi2SetTime on a Co-Simulation instance");
+    /* An FMU without <ModelExchange> need not export these (3.2); where it does, they refuse. */
+    if (fmi.SetTime) check(R_TABLE, fmi.SetTime(x->c, 0.0) == fmi2Error, "fmi2SetTime on a Co-Simulation instance");
     fmi2EventInfo info;
-    check(R_TABLE, fmi.NewDiscreteStates(x->c, &info) == fmi2Error, "fmi2NewDiscreteStates on Co-Simulation");
+    if (fmi.NewDiscreteStates)
+        check(R_TABLE, fmi.NewDiscreteStates(x->c, &info) == fmi2Error, "fmi2NewDiscreteStates on Co-Simulation");
     double d[8];
-    check(R_TABLE, fmi.GetDerivatives(x->c, d, 0) == fmi2Error, "fmi2GetDerivatives on Co-Simulation");
+    if (fmi.GetDerivatives)
+        check(R_TABLE, fmi.GetDerivatives(x->c, d, 0) == fmi2Error, "fmi2GetDerivatives on Co-Simulation");
     check(R_TABLE, fmi.DoStep(x->c, 0, step_size, fmi2True) == fmi2OK, "fmi2DoStep in stepComplete");
     check(R_TABLE, fmi.GetReal(x->c, &out, 1, &r) == fmi2OK && isfinite(r), "an output after a step: %g", r);
     check(R_TABLE, fmi.DoStep(x->c, 0.5, step_size, fmi2True) == fmi2Error, "a step from a time that is not the last end");
@@ -353,6 +356,7 @@ static void fmucheck_loop(void) {
 /* ---------------------------------------------------------------- main */
 
 int main(int argc, char **argv) {
+    program_name = "controller_master";
     if (argc != 2) {
         fprintf(stderr, "usage: controller_master <unzipped FMU directory>\n");
         return 2;
@@ -411,7 +415,7 @@ int main(int argc, char **argv) {
     }
     snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", dir);
     snprintf(path, sizeof path, FMU_BINARY, dir, FMI2_PLATFORM, identifier);
-    load_fmi2("controller_master", path, &fmi);
+    load_fmi2("controller_master", path, &fmi, has_me, 1);
 
     api();
     table();

@@ -666,6 +666,7 @@ static void fmu_state(void) {
 /* ---------------------------------------------------------------- main */
 
 int main(int argc, char **argv) {
+    program_name = "fmi3_master";
     if (argc != 2) {
         fprintf(stderr, "usage: fmi3_master <unzipped FMU directory>\n");
         return 2;

@@ -41,6 +41,9 @@ static inline const char *dlerror(void) {
 #include <stdlib.h>
 #include <string.h>
 
+/* The program's name, for its messages: each main sets it first. */
+static const char *program_name = "master";
+
 /* ---------------------------------------------------------------- rules */
 
 #define MAX_RULES 48
@@ -166,7 +169,7 @@ static inline const Var *find_var(const char *name) {
 static inline const Var *var(const char *name) {
     const Var *v = find_var(name);
     if (!v) {
-        fprintf(stderr, "master: no variable %s in the description\n", name);
+        fprintf(stderr, "%s: no variable %s in the description\n", program_name, name);
         exit(2);
     }
     return v;
@@ -328,7 +331,7 @@ static inline void count_free(void *p) {
 static inline void *load_symbol(void *lib, const char *sym) {
     void *f = dlsym(lib, sym);
     if (!f) {
-        fprintf(stderr, "master: %s missing: %s\n", sym, dlerror());
+        fprintf(stderr, "%s: %s missing: %s\n", program_name, sym, dlerror());
         exit(2);
     }
     return f;

@@ -1,6 +1,6 @@
 /*
  * The FMI 2.0 side that strict_master.c, me_master.c and controller_master.c share: the
- * FMU's 44 functions and their loading (load_fmi2), the logger with the checks of section
+ * FMU's 44 functions and their loading (load_fmi2, by the interfaces the description declares), the logger with the checks of section
  * 2.1.5 (its componentEnvironment, instanceName and category, the '%' and '#' escapes of the
  * message), the instances' environments, and an instance with counting memory callbacks. The
  * program sets log_rules to the rules these checks count for: one for all (log_rules_all) or
@@ -13,19 +13,23 @@
 
 #include "fmi2Functions.h"
 
-/* Every function of FMI 2.0 (common, Model Exchange, Co-Simulation: 2.1, 3.2, 4.2), by its
- * name without the "fmi2" prefix; its type is fmi2<name>TYPE of fmi2FunctionTypes.h. */
-#define FMI2_FUNCTIONS(F)                                                                              \
+/* The functions of FMI 2.0 by the part of the standard that defines them (common: 2.1, Model
+ * Exchange: 3.2, Co-Simulation: 4.2), by name without the "fmi2" prefix; the type of each is
+ * fmi2<name>TYPE of fmi2FunctionTypes.h. */
+#define FMI2_COMMON(F)                                                                                 \
     F(GetTypesPlatform) F(GetVersion) F(SetDebugLogging) F(Instantiate) F(FreeInstance)                \
     F(SetupExperiment) F(EnterInitializationMode) F(ExitInitializationMode) F(Terminate) F(Reset)      \
     F(GetReal) F(GetInteger) F(GetBoolean) F(GetString) F(SetReal) F(SetInteger) F(SetBoolean)         \
     F(SetString) F(GetFMUstate) F(SetFMUstate) F(FreeFMUstate) F(SerializedFMUstateSize)               \
-    F(SerializeFMUstate) F(DeSerializeFMUstate) F(GetDirectionalDerivative)                            \
+    F(SerializeFMUstate) F(DeSerializeFMUstate) F(GetDirectionalDerivative)
+#define FMI2_MODEL_EXCHANGE(F)                                                                         \
     F(EnterEventMode) F(NewDiscreteStates) F(EnterContinuousTimeMode) F(CompletedIntegratorStep)       \
     F(SetTime) F(SetContinuousStates) F(GetDerivatives) F(GetEventIndicators) F(GetContinuousStates)   \
-    F(GetNominalsOfContinuousStates)                                                                   \
+    F(GetNominalsOfContinuousStates)
+#define FMI2_CO_SIMULATION(F)                                                                          \
     F(SetRealInputDerivatives) F(GetRealOutputDerivatives) F(DoStep) F(CancelStep) F(GetStatus)        \
     F(GetRealStatus) F(GetIntegerStatus) F(GetBooleanStatus) F(GetStringStatus)
+#define FMI2_FUNCTIONS(F) FMI2_COMMON(F) FMI2_MODEL_EXCHANGE(F) FMI2_CO_SIMULATION(F)
 
 /* The FMU's functions: fmi.DoStep is fmi2DoStep. */
 #define FMI2_FIELD(name) fmi2##name##TYPE *name;
@@ -34,18 +38,34 @@ typedef struct {
 } Fmi2;
 #undef FMI2_FIELD
 
-/* Opens the binary at `path` and takes every function of FMI 2.0 from it into `api`. On
- * failure says which (the binary, as "<program>: dlopen ...", or the missing symbol) and exits
- * with 2. The library is never closed: its globals stay reachable for the leak checkers. */
-static inline void load_fmi2(const char *program, const char *path, Fmi2 *api) {
+/* Opens the binary at `path` and takes the functions of FMI 2.0 from it into `api`: the common
+ * ones, and those of each interface the description declares (`me`, `cs`), must be exported
+ * (2.1, 3.2, 4.2); those of an interface it does not declare may be, and are NULL where they
+ * are not (a check that calls one to see it refused has nothing to call then). On failure says
+ * which (the binary, or the missing function and why it is required) as "<program>: ..." and
+ * exits with 2. The library is never closed: its globals stay reachable for the leak checkers. */
+static inline void load_fmi2(const char *program, const char *path, Fmi2 *api, int me, int cs) {
     void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
         fprintf(stderr, "%s: dlopen %s: %s\n", program, path, dlerror());
         exit(2);
     }
-#define FMI2_LOAD(name) *(void **)&api->name = load_symbol(lib, "fmi2" #name);
-    FMI2_FUNCTIONS(FMI2_LOAD)
-#undef FMI2_LOAD
+#define FMI2_TAKE(name, required, why)                                                                 \
+    *(void **)&api->name = dlsym(lib, "fmi2" #name);                                                   \
+    if (!api->name && (required)) {                                                                    \
+        fprintf(stderr, "%s: %s does not export fmi2" #name ", which %s\n", program, path, why);       \
+        exit(2);                                                                                       \
+    }
+#define FMI2_COMMON_TAKE(name) FMI2_TAKE(name, 1, "every FMI 2.0 FMU exports (2.1)")
+#define FMI2_ME_TAKE(name) FMI2_TAKE(name, me, "a Model Exchange FMU exports (3.2)")
+#define FMI2_CS_TAKE(name) FMI2_TAKE(name, cs, "a Co-Simulation FMU exports (4.2)")
+    FMI2_COMMON(FMI2_COMMON_TAKE)
+    FMI2_MODEL_EXCHANGE(FMI2_ME_TAKE)
+    FMI2_CO_SIMULATION(FMI2_CS_TAKE)
+#undef FMI2_CS_TAKE
+#undef FMI2_ME_TAKE
+#undef FMI2_COMMON_TAKE
+#undef FMI2_TAKE
 }
 
 /* The rules the logger's checks count for, one per kind of check. */
@@ -144,7 +164,7 @@ static inline Inst *inst_new(fmi2InstantiateTYPE *instantiate, const char *name,
     x->cb.componentEnvironment = &x->env;
     x->c = instantiate(name, type, guid, uri, &x->cb, fmi2False, logging ? fmi2True : fmi2False);
     if (!x->c) {
-        fprintf(stderr, "master: fmi2Instantiate of %s failed: %s\n", name, x->env.last);
+        fprintf(stderr, "%s: fmi2Instantiate of %s failed: %s\n", program_name, name, x->env.last);
         exit(2);
     }
     return x;

@@ -219,6 +219,7 @@ static void me_state_table(void) {
     for (int s = 0; s < N_STATES; s++)
         for (int f = 0; f < N_FUNCS; f++) {
             if (f == F_DIRECTIONAL && !provides_directional) continue;
+            if (f == F_DO_STEP && !fmi.DoStep) continue; /* a Model-Exchange-only FMU need not have it */
             Inst *x = in_state(s);
             fmi2Status st = call(x, (Func)f);
             if (allowed[f] & B(s))
@@ -622,6 +623,7 @@ static void me_fmucheck(void) {
 /* ---------------------------------------------------------------- main */
 
 int main(int argc, char **argv) {
+    program_name = "me_master";
     if (argc != 2) {
         fprintf(stderr, "usage: me_master <unzipped FMU directory>\n");
         return 2;
@@ -687,7 +689,7 @@ int main(int argc, char **argv) {
     nx = unknowns(description, "Derivatives", der_index, der_deps);
     snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", dir);
     snprintf(path, sizeof path, FMU_BINARY, dir, FMI2_PLATFORM, identifier);
-    load_fmi2("me_master", path, &fmi);
+    load_fmi2("me_master", path, &fmi, 1, strstr(description, "<CoSimulation") != NULL);
 
     me_instantiate();
     me_state_table();
