@@ -64,44 +64,8 @@ fn event_checks() -> (usize, usize) {
 /// these calls.
 #[test]
 fn set_time_and_completed_integrator_step_follow_the_next_time_event() {
-    use Op::*;
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let ops: Vec<(bool, Op)> = [
-        EnterInit,
-        ExitInit,
-        EnterContinuous,
-        SetTimeTo(4e-4),
-        Completed,
-        SetTimeTo(5e-4),
-        Reset,
-        EnterInit,
-        ExitInit,
-        UpdateDiscrete,
-        EnterContinuous,
-        SetTimeTo(4e-4),
-        Completed,
-        SaveState,
-        SetTimeTo(1e-3),
-        Completed,
-        SetTimeTo(1.5e-3),
-        Completed,
-        Completed,
-        SetTimeTo(1.7e-3),
-        RestoreState,
-        SetTimeTo(1.2e-3),
-        Completed,
-        SetTimeTo(1e-3),
-        EnterEvent,
-        UpdateDiscrete,
-        EnterContinuous,
-        SetTimeTo(1.5e-3),
-        Completed,
-        SetTimeTo(2.5e-3),
-        Completed,
-    ]
-    .into_iter()
-    .map(|o| (true, o))
-    .collect();
+    let ops = fmi3_call_model::time_events_sequence();
     let (exact0, either0) = event_checks();
     let references = References::new();
     run_sequence(&ops, Some(&references)).unwrap_or_else(|e| panic!("{e}"));

@@ -1057,6 +1057,51 @@ impl References {
     }
 }
 
+/// Model Exchange times set before, at and past the next time event, through an FMU state
+/// and without the first event update (initialization took the samples at the start, the next
+/// event is at 1 ms): the sequence of the proptest
+/// `set_time_and_completed_integrator_step_follow_the_next_time_event` and of the fuzz seed
+/// `fmi3_call_sequence/time_events`, written once here.
+pub fn time_events_sequence() -> Vec<(bool, Op)> {
+    use Op::*;
+    [
+        EnterInit,
+        ExitInit,
+        EnterContinuous,
+        SetTimeTo(4e-4),
+        Completed,
+        SetTimeTo(5e-4),
+        Reset,
+        EnterInit,
+        ExitInit,
+        UpdateDiscrete,
+        EnterContinuous,
+        SetTimeTo(4e-4),
+        Completed,
+        SaveState,
+        SetTimeTo(1e-3),
+        Completed,
+        SetTimeTo(1.5e-3),
+        Completed,
+        Completed,
+        SetTimeTo(1.7e-3),
+        RestoreState,
+        SetTimeTo(1.2e-3),
+        Completed,
+        SetTimeTo(1e-3),
+        EnterEvent,
+        UpdateDiscrete,
+        EnterContinuous,
+        SetTimeTo(1.5e-3),
+        Completed,
+        SetTimeTo(2.5e-3),
+        Completed,
+    ]
+    .into_iter()
+    .map(|o| (true, o))
+    .collect()
+}
+
 /// Applies `ops` to a fresh [`World`]; then, with `reference`, checks that every instance,
 /// once reset, runs as a fresh one; and that no FMU-state handle outlives its instance. The
 /// process must run one sequence at a time.

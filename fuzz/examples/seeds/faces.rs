@@ -395,51 +395,11 @@ fn fmi3_sequences() -> Vec<(&'static str, Vec<(bool, O3)>)> {
         ("happy_path", happy),
         ("values", values),
         ("both", both),
-        ("time_events", time_events()),
+        (
+            "time_events",
+            de_actuator_fuzz::fmi3_call_model::time_events_sequence(),
+        ),
     ]
-}
-
-/// Model Exchange times set before, at and past the next time event, through an FMU state
-/// and without the first event update: every status and enterEventMode is exact
-/// (`tests/fmi3_call_sequences.rs` replays the same calls).
-pub fn time_events() -> Vec<(bool, O3)> {
-    use O3::*;
-    [
-        EnterInit,
-        ExitInit,
-        // Without the first event update: initialization took the samples at 0, next 1 ms.
-        EnterContinuous,
-        SetTimeTo(4e-4),
-        Completed,
-        SetTimeTo(5e-4),
-        Reset,
-        EnterInit,
-        ExitInit,
-        UpdateDiscrete,
-        EnterContinuous,
-        SetTimeTo(4e-4),
-        Completed,
-        SaveState,
-        SetTimeTo(1e-3),
-        Completed,
-        SetTimeTo(1.5e-3),
-        Completed,
-        SetTimeTo(1.7e-3),
-        RestoreState,
-        SetTimeTo(1.2e-3),
-        Completed,
-        SetTimeTo(1e-3),
-        EnterEvent,
-        UpdateDiscrete,
-        EnterContinuous,
-        SetTimeTo(1.5e-3),
-        Completed,
-        SetTimeTo(2.5e-3),
-        Completed,
-    ]
-    .into_iter()
-    .map(|o| (true, o))
-    .collect()
 }
 
 /// fmi3_strings seeds, in the target's layout.
