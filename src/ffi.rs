@@ -23,7 +23,7 @@ pub unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     }
 }
 
-/// As [`slice`], mutable.
+/// As [`slice()`], mutable.
 ///
 /// # Safety
 /// A non-NULL `p` points to `n` valid elements that outlive `'a`, used by nothing else.
@@ -38,7 +38,7 @@ pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
-/// The text handed to a logger: "[label] message", NULs dropped. With `printf_format` (FMI
+/// The text handed to a logger: "\[label\] message", NULs dropped. With `printf_format` (FMI
 /// 2.0, whose message is a printf format with `#r12#` variable references) '%' is written
 /// '%%' and '#' is written '##'; FMI 3.0 messages are plain text.
 pub fn log_text(label: &[u8], msg: &str, printf_format: bool) -> CString {

@@ -7,7 +7,7 @@
 //!   Model Exchange right-hand side.
 //! - [`engine`]: the FMI-neutral core: values by value reference, validation, typed errors,
 //!   FMU-state content.
-//! - [`unit`]: what an instance runs, the plant or the controller (DEController).
+//! - [`mod@unit`]: what an instance runs, the plant or the controller (DEController).
 //! - [`fmu_state`]: FMU states, owned by no face: the envelope, the compatibility check, the
 //!   live handles, and the typed errors.
 //! - [`face`]: the boundary every face runs on, written once: handle and argument checks, the

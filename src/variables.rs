@@ -340,7 +340,7 @@ pub mod vr {
     pub const CONTROLLER_W_POS: u32 = 316;
     pub const CONTROLLER_W_FORCE: u32 = 317;
     pub const CONTROLLER_G: u32 = 318;
-    /// controller.L[i,j] is L_FIRST + 2 (i - 1) + (j - 1).
+    /// `controller.L[i,j]` is L_FIRST + 2 (i - 1) + (j - 1).
     pub const CONTROLLER_L_FIRST: u32 = 320;
     pub const REFERENCE_USE_INPUT: u32 = 330;
     pub const REFERENCE_AMPLITUDE: u32 = 331;

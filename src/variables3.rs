@@ -7,7 +7,7 @@
 //! | FMI 3.0 variable | value reference | FMI 2.0 variables |
 //! |---|---|---|
 //! | `time` | 0 | (implicit in FMI 2.0) |
-//! | `controller.L` (Float64[4,2]) | 320 | `controller.L[1,1]` .. `controller.L[4,2]`, 320 .. 327, row-major |
+//! | `controller.L` (`Float64[4,2]`) | 320 | `controller.L[1,1]` .. `controller.L[4,2]`, 320 .. 327, row-major |
 //! | `stroke.margin_upper`, `stroke.margin_lower` | 540, 541 | (event indicators 1 and 2) |
 //! | every other variable | its FMI 2.0 value reference | the variable of the same name |
 

@@ -40,6 +40,7 @@ bg_phase "cargo tools: cargo-deny, cargo-fuzz, cargo-mutants (tests/cargo_tools.
 
 phase "cargo fmt --check" cargo fmt --all -- --check
 phase "cargo clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
+phase "cargo doc (rustdoc warnings are errors: broken links, ambiguous names)" env RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 phase "cargo test" cargo test --workspace --profile ci --quiet
 
 wait_phase "$packages"

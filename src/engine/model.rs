@@ -406,7 +406,7 @@ impl Model {
         Some([Some(first), self.clamp_notice()])
     }
 
-    /// Whether [`Self::clamp_notice`] has a notice to give: a film not yet told whose
+    /// Whether `clamp_notice` has a notice to give: a film not yet told whose
     /// command is clamped (the same test, without building the notice).
     #[inline(always)]
     pub fn clamp_news(&self) -> bool {
@@ -671,7 +671,7 @@ impl Model {
     /// built) and every value reference names a Real variable other than the state and
     /// derivative locals, reads them into `out` and returns true, one table look-up per value;
     /// else returns false and writes nothing (the general path then checks, refreshes and
-    /// reads: [`TableModel::get`]). The values are those the general path reads.
+    /// reads: [`super::table::TableModel::get`]). The values are those the general path reads.
     #[inline]
     pub fn get_reals_fast(&self, vrs: &[u32], out: &mut [f64], phase: Phase) -> bool {
         if (self.dirty && phase == Phase::Configuring) || self.model_exchange() {

@@ -317,7 +317,7 @@ pub unsafe fn reals<I: Boundary>(
     }
 }
 
-/// "<function>: <what> is NULL", as an error.
+/// "`<function>: <what> is NULL`", as an error.
 pub fn null_arg<I: Boundary>(inst: &I, f: Func<I>, what: &str) -> Status<I> {
     inst.error(&format!("{}: {what} is NULL", f.name()))
 }

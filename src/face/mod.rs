@@ -393,7 +393,7 @@ pub trait Boundary {
         Self::F::ERROR
     }
 
-    /// Words an engine error once, "<function>: <error>", and returns the error status; a
+    /// Words an engine error once, "`<function>: <error>`", and returns the error status; a
     /// right-hand side that cannot be evaluated is a Discard (the integrator should reduce
     /// its step).
     fn fail(&self, f: <Self::F as Face>::Func, e: CoreError) -> <Self::F as Face>::Status {
@@ -437,7 +437,7 @@ pub trait Boundary {
         }
     }
 
-    /// Checks the call against the state table; logs "<function> called in state <state>".
+    /// Checks the call against the state table; logs "`<function> called in state <state>`".
     /// The allowed call without call logging is the inlined fast path of every call.
     #[inline]
     fn check_state(&self, f: <Self::F as Face>::Func) -> Result<(), <Self::F as Face>::Status> {

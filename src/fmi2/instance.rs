@@ -1,4 +1,4 @@
-//! One FMI 2.0 instance: the engine's [`Model`] behind the FMI 2.0 calling conventions: the
+//! One FMI 2.0 instance: the engine's [`Model`](crate::engine::model::Model) behind the FMI 2.0 calling conventions: the
 //! call state of the Co-Simulation or Model Exchange state machine, the logger, and the
 //! mapping of engine errors to a logged message and an fmi2Status. Safe Rust; the
 //! `extern "C"` layer in `exports.rs` calls into it.

@@ -1,4 +1,4 @@
-//! One FMI 3.0 instance: the engine's [`Model`] behind the FMI 3.0 calling conventions: the
+//! One FMI 3.0 instance: the engine's [`Model`](crate::engine::model::Model) behind the FMI 3.0 calling conventions: the
 //! call state, the logger, the FMI 3.0 variables (arrays, `time`, event indicators) mapped to
 //! the engine's value references, and the mapping of engine errors to a logged message and an
 //! fmi3Status. Safe Rust, apart from the one call of the importer's logger.
