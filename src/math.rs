@@ -9,6 +9,14 @@
 
 use nalgebra::SMatrix;
 
+/// 0 for a finite x, NaN for an infinite or NaN one (IEEE: inf 0 and NaN 0 are NaN). A sum of
+/// these is NaN exactly when one x is not finite and never overflows: one test for many
+/// values, the finite checks of a run.
+#[inline(always)]
+pub fn zero_if_finite(x: f64) -> f64 {
+    x * 0.0
+}
+
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
     libm::exp(x)

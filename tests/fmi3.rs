@@ -864,7 +864,9 @@ fn a_passed_time_event_is_told_when_it_happens() {
 /// fmi3GetOutputDerivatives checks every value reference, order and rate before it writes:
 /// with m = 1e307 kg, A = 10 mm and f = 5 Hz the profile's dF_int/dt = m A (2 pi f)^3 is
 /// infinite although every value is finite (value_paths.rs has the FMI 2.0 case). The call
-/// is refused naming F_int, and the caller's array is untouched; delta's rate alone is given.
+/// is a Discard naming F_int, the caller's array is untouched, and the run goes on; so is an
+/// order 2 or an array variable (`controller.L`) after a valid reference, refused with
+/// fmi3Error. delta's rate alone is given, and an empty call touches nothing.
 #[test]
 fn an_output_derivative_that_overflows_is_refused_and_nothing_is_written() {
     let reals = [
@@ -874,15 +876,37 @@ fn an_output_derivative_that_overflows_is_refused_and_nothing_is_written() {
     ];
     let f = Fmu3::started(false, &reals, &[], false);
     assert_eq!(f.step(0.0, 1e-3).0, Status::Ok, "{:?}", f.messages());
-    let refs = [vr("delta"), vr("F_int")];
-    let mut d = [7.0, 7.0];
-    let s = unsafe {
-        fmi3GetOutputDerivatives(f.c, refs.as_ptr(), 2, [1, 1].as_ptr(), d.as_mut_ptr(), 2)
+    let call = |refs: &[u32], orders: &[i32], d: &mut [f64]| unsafe {
+        fmi3GetOutputDerivatives(
+            f.c,
+            refs.as_ptr(),
+            refs.len(),
+            orders.as_ptr(),
+            d.as_mut_ptr(),
+            d.len(),
+        )
     };
-    f.refused(s, &["the derivative of F_int at t = 0.001 s", "not finite"]);
+    let mut d = [7.0, 7.0];
+    let s = call(&[vr("delta"), vr("F_int")], &[1, 1], &mut d);
+    assert_eq!(s, Status::Discard, "{:?}", f.messages());
+    let m = f.last_message();
+    assert!(
+        m.contains("the derivative of F_int at t = 0.001 s") && m.contains("not finite"),
+        "{m}"
+    );
     assert_eq!(d, [7.0, 7.0], "written");
-    let s =
-        unsafe { fmi3GetOutputDerivatives(f.c, refs.as_ptr(), 1, [1].as_ptr(), d.as_mut_ptr(), 1) };
+    for (refs, orders, words) in [
+        ([vr("delta"), vr("F_act")], [1, 2], "order 2"),
+        ([vr("delta"), 320], [1, 1], "controller.L"),
+    ] {
+        let s = call(&refs, &orders, &mut d);
+        f.refused(s, &[words]);
+        assert_eq!(d, [7.0, 7.0], "{words}: written");
+    }
+    let s = call(&[vr("delta")], &[1], &mut d[..1]);
     assert_eq!(s, Status::Ok, "{:?}", f.messages());
     assert!(d[0].is_finite() && d[0] != 7.0 && d[1] == 7.0, "{d:?}");
+    let mut e = [7.0];
+    assert_eq!(call(&[], &[], &mut e[..0]), Status::Ok);
+    assert_eq!(f.step(1e-3, 1e-3).0, Status::Ok, "{:?}", f.messages());
 }

@@ -112,12 +112,12 @@ fn output_derivatives_refuse_what_is_not_an_output() {
 
 /// Absurd but finite parameters can overflow a rate that no value overflows: the profile's
 /// `m A (2 pi f)^2` is bounded at initialization (finite at m = 1e307 kg, A = 10 mm, f = 5 Hz:
-/// 9.9e306 N), but `dF_int/dt = m A (2 pi f)^3` is 3.1e308 N/s there, which is infinite; and
+/// 9.87e307 N), but `dF_int/dt = m A (2 pi f)^3` is 3.1e309 N/s there, which is infinite; and
 /// the triangle reference of 1e303 N over a 1 us period falls at 4 A / P = 4e309 N/s. The call
-/// is refused with fmi2Error naming the output and the time, nothing is written, and the
-/// other outputs' rates (and the run) go on.
+/// is a Discard naming the output and the time: nothing is written, the instance is as
+/// before, and the other outputs' rates (and the run) go on.
 #[test]
-fn output_derivatives_that_overflow_are_refused_and_write_nothing() {
+fn output_derivatives_that_overflow_are_a_discard_and_write_nothing() {
     let cases: [Case; 2] = [
         (
             "F_int",
@@ -142,12 +142,8 @@ fn output_derivatives_that_overflow_are_refused_and_write_nothing() {
         };
         let t = 2.5e-7;
         assert_eq!(f.step(0.0, t), Status::Ok, "{name}: {:?}", f.messages());
-        let refs = [vr("delta"), vr(name)];
-        let mut d = [7.0, 7.0];
-        let s = unsafe {
-            fmi2GetRealOutputDerivatives(f.c, refs.as_ptr(), 2, [1, 1].as_ptr(), d.as_mut_ptr())
-        };
-        assert_eq!(s, Status::Error, "{name}");
+        let (status, d) = rates(&f, &["delta", name], &[1, 1]);
+        assert_eq!(status, Status::Discard, "{name}");
         assert_eq!(d, [7.0, 7.0], "{name}: written");
         let m = f.last_message();
         assert!(
@@ -160,6 +156,48 @@ fn output_derivatives_that_overflow_are_refused_and_write_nothing() {
         assert!(derivative(&f, "delta").is_finite(), "{name}");
         assert_eq!(f.step(t, 1e-3), Status::Ok, "{name}: {:?}", f.messages());
     }
+}
+
+/// `fmi2GetRealOutputDerivatives` of `names` with `orders`, into `[7.0; n]`: its status and
+/// what it left there.
+fn rates(f: &Fmu, names: &[&str], orders: &[i32]) -> (Status, Vec<f64>) {
+    let refs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
+    let mut d = vec![7.0; names.len()];
+    let s = unsafe {
+        fmi2GetRealOutputDerivatives(
+            f.c,
+            refs.as_ptr(),
+            refs.len(),
+            orders.as_ptr(),
+            d.as_mut_ptr(),
+        )
+    };
+    (s, d)
+}
+
+/// Nothing is written unless every value reference, order and rate of the call is valid,
+/// wherever the bad one stands: an order 2 or a variable that is not an output after a valid
+/// one is refused with fmi2Error and leaves the caller's array as it was. An empty call
+/// succeeds and touches nothing.
+#[test]
+fn output_derivatives_write_nothing_unless_every_one_is_answered() {
+    let f = run_to(&[], &[], 0.01);
+    for (names, orders, words) in [
+        (["delta", "F_int"], [1, 2], "order 2"),
+        (["delta", "V1_in"], [1, 1], "V1_in"),
+        (["V1_in", "delta"], [1, 1], "V1_in"),
+    ] {
+        let (s, d) = rates(&f, &names, &orders);
+        assert_eq!(s, Status::Error, "{names:?} {orders:?}");
+        assert_eq!(d, [7.0, 7.0], "{names:?} {orders:?}: written");
+        assert!(f.last_message().contains(words), "{}", f.last_message());
+    }
+    let (s, d) = rates(&f, &["delta", "F_int"], &[1, 1]);
+    assert_eq!(s, Status::Ok);
+    assert!(d.iter().all(|x| x.is_finite() && *x != 7.0), "{d:?}");
+    let mut x = 7.0;
+    let s = unsafe { fmi2GetRealOutputDerivatives(f.c, &vr("delta"), 0, &1, &mut x) };
+    assert_eq!((s, x), (Status::Ok, 7.0));
 }
 
 #[test]

@@ -1,5 +1,5 @@
-//! Writing and reading the zip archives (the FMUs and the SSP), reproducibly: the entries in a fixed order
-//! (`modelDescription.xml` first, then by name), each with the timestamp it is given (the
+//! Writing and reading the zip archives (the FMUs and the SSP), reproducibly: the entries in a
+//! fixed order (`modelDescription.xml` first, then by name), each with the timestamp it is given (the
 //! build's stamp, never the clock) and fixed permissions, deflated.
 
 use std::io::{Read, Write};

@@ -136,7 +136,7 @@ fn run() -> Result<Option<PathBuf>, String> {
         })
     });
     let stamp = stamp::Stamp::of(&root)?;
-    let time = archive::zip_time(stamp.civil())?;
+    let time = stamp.zip_time()?;
     let packaged_xml = stamp.apply(&xml)?;
     let binary = std::fs::read(&lib).map_err(|e| format!("{}: {e}", lib.display()))?;
     let binary_copy = binary.clone();

@@ -6,6 +6,7 @@
 use super::observer::{DesignError, DiscreteObserver, ObserverParams, V4};
 use super::reference;
 use super::sensors::{self, Rng, SensorParams};
+use crate::math;
 use crate::model::dual::Scalar;
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
@@ -267,8 +268,8 @@ impl ControlLoop {
         let ok = if tick_due {
             self.tick(t_tick, y, v_in, f_ref_in)
         } else {
-            // 0 x is 0 for a finite x and NaN otherwise: a sum that cannot overflow.
-            !(y[0] * 0.0 + y[1] * 0.0).is_nan()
+            // A sum that cannot overflow.
+            !(math::zero_if_finite(y[0]) + math::zero_if_finite(y[1])).is_nan()
         };
         if !ok {
             self.pass_over(truth, y);
@@ -287,7 +288,7 @@ impl ControlLoop {
     fn pass_over(&mut self, truth: [f64; 2], y: [f64; 2]) {
         self.passed_over = Some(if !truth[1].is_finite() {
             PassedOver::Sample { f_int: truth[1] }
-        } else if !(y[0] * 0.0 + y[1] * 0.0).is_nan() {
+        } else if !(math::zero_if_finite(y[0]) + math::zero_if_finite(y[1])).is_nan() {
             PassedOver::Estimate
         } else {
             PassedOver::Sample { f_int: y[1] }
@@ -343,11 +344,10 @@ impl ControlLoop {
         };
         // The observer is driven by the force the clamped commands produce (eq 13).
         let held_f_em = self.linear_electric_force(x[1], v);
-        // 0 x is 0 for a finite x and NaN otherwise: a sum that cannot overflow. The held
-        // force stands for x[1], which it contains (NaN when x[1] is not finite, even at
+        // A sum that cannot overflow ([`math::zero_if_finite`]). The held force stands for x[1], which it contains (NaN when x[1] is not finite, even at
         // zero voltage); the commands are finite whatever the estimate (NaN saturates); the
         // sample is held for the next tick.
-        let z = |x: f64| x * 0.0;
+        let z = math::zero_if_finite;
         if ((z(x[0]) + z(held_f_em)) + (z(x[2]) + z(x[3])) + (z(y[0]) + z(y[1]))).is_nan() {
             return false;
         }

@@ -379,6 +379,7 @@ pub enum CoreError {
     /// Co-Simulation: the first derivative of an output (`name`) at the current time is not
     /// finite: the parameters or input derivatives make it overflow, such as the triangle's
     /// 4 A / P (eq 17's reference) or the profile's m A (2 pi f)^3 in dF_int/dt (eq 14).
+    /// Discard: nothing is written, the instance is as before and the run may go on.
     RateNotFinite {
         name: &'static str,
         value: f64,

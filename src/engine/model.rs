@@ -780,8 +780,8 @@ impl Model {
         let der = sim
             .me_derivatives(&self.inputs(sim.time()))
             .map_err(CoreError::Evaluation)?;
-        // 0 x is 0 for a finite x and NaN otherwise: one test for the eight.
-        let z = |x: f64| x * 0.0;
+        // One test for the eight.
+        let z = crate::math::zero_if_finite;
         let [a, b, c, d, e, f, g, h] = der;
         if (((z(a) + z(b)) + (z(c) + z(d))) + ((z(e) + z(f)) + (z(g) + z(h)))).is_nan() {
             return Err(derivative_not_finite(&der));

@@ -6,6 +6,7 @@ use super::error::ValueProblem;
 use crate::control::observer::ObserverParams;
 use crate::control::sensors::SensorParams;
 use crate::control::ControlConfig;
+use crate::math;
 use crate::model::params::{DriverParams, FilmParams, QlvParams, SpringParams};
 use crate::model::{Forces, InputPoly, Params};
 use crate::sim::{Config, Inputs, MotionMode, Outputs, Simulation};
@@ -332,11 +333,13 @@ pub fn write_stopped_step_outputs(values: &mut Values, sim: &Simulation, inputs:
 }
 
 /// The first Real output held in `values` that is not finite, if one is not (its name and
-/// value): one test for all of them (0 x is 0 for a finite x and NaN otherwise).
+/// value): one test for all of them ([`math::zero_if_finite`]). A slot that is not there
+/// (never: the indices are the table's) counts as not finite.
 pub fn output_not_finite(values: &Values) -> Option<OutputNotFinite> {
-    let z = REAL_OUTPUT_INDEX.iter().fold(0.0, |a, &i| {
-        a + values.reals.get(i).map_or(0.0, |x| x * 0.0)
-    });
+    let held = |i: usize| values.reals.get(i).copied().unwrap_or(f64::NAN);
+    let z = REAL_OUTPUT_INDEX
+        .iter()
+        .fold(0.0, |a, &i| a + math::zero_if_finite(held(i)));
     if !z.is_nan() {
         return None;
     }
@@ -344,7 +347,7 @@ pub fn output_not_finite(values: &Values) -> Option<OutputNotFinite> {
         .iter()
         .zip(REAL_OUTPUTS)
         .find_map(|(&i, (v, _))| {
-            let x = values.reals.get(i).copied().unwrap_or(0.0);
+            let x = held(i);
             (!x.is_finite()).then(|| (vars::by_vr(*v).map_or("?", |var| var.name), x))
         })
 }

@@ -395,10 +395,16 @@ pub trait Boundary {
 
     /// Words an engine error once, "`<function>: <error>`", and returns the error status; a
     /// right-hand side that cannot be evaluated is a Discard (the integrator should reduce
-    /// its step).
+    /// its step), and so is an output rate that is not finite (the instance is as before and
+    /// the run may go on).
     fn fail(&self, f: <Self::F as Face>::Func, e: CoreError) -> <Self::F as Face>::Status {
         let msg = format!("{}: {e}{}", f.name(), Self::F::cite(&e));
-        if matches!(e, CoreError::Evaluation(_) | CoreError::NotFiniteAt { .. }) {
+        if matches!(
+            e,
+            CoreError::Evaluation(_)
+                | CoreError::NotFiniteAt { .. }
+                | CoreError::RateNotFinite { .. }
+        ) {
             self.log(Self::F::DISCARD, Category::Discard, &msg);
             return Self::F::DISCARD;
         }

@@ -1,6 +1,7 @@
-//! One FMI 2.0 instance: the engine's [`Model`](crate::engine::model::Model) behind the FMI 2.0 calling conventions: the
-//! call state of the Co-Simulation or Model Exchange state machine, the logger, and the
-//! mapping of engine errors to a logged message and an fmi2Status. Safe Rust; the
+//! One FMI 2.0 instance: the engine's [`Model`](crate::engine::model::Model) behind the
+//! FMI 2.0 calling conventions: the call state of the Co-Simulation or Model Exchange state
+//! machine, the logger, and the mapping of engine errors to a logged message and an
+//! fmi2Status. Safe Rust; the
 //! `extern "C"` layer in `exports.rs` calls into it.
 
 use super::states::{Func, State};
@@ -212,13 +213,18 @@ impl Instance {
         }
     }
 
-    /// fmi2GetRealOutputDerivatives, one order.
+    /// fmi2GetRealOutputDerivatives: one order per value reference; nothing is written unless
+    /// every one is answered.
     pub fn get_output_derivatives(
         &mut self,
         vrs: &[u32],
         orders: &[i32],
         out: &mut [f64],
     ) -> Status {
+        // Nothing asked, nothing to check (also where no run or no rate exists), as before.
+        if vrs.is_empty() {
+            return Status::Ok;
+        }
         let r = self.model.output_derivatives(vrs, orders, out);
         self.status(Func::GetRealOutputDerivatives, r)
     }

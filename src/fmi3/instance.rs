@@ -1,5 +1,5 @@
-//! One FMI 3.0 instance: the engine's [`Model`](crate::engine::model::Model) behind the FMI 3.0 calling conventions: the
-//! call state, the logger, the FMI 3.0 variables (arrays, `time`, event indicators) mapped to
+//! One FMI 3.0 instance: the engine's [`Model`](crate::engine::model::Model) behind the
+//! FMI 3.0 calling conventions: the call state, the logger, the FMI 3.0 variables (arrays, `time`, event indicators) mapped to
 //! the engine's value references, and the mapping of engine errors to a logged message and an
 //! fmi3Status. Safe Rust, apart from the one call of the importer's logger.
 
@@ -306,29 +306,22 @@ impl Instance {
                 vrs.len()
             ));
         }
-        // Two passes, so that nothing is written unless every value reference, order and
-        // rate is valid (an absurd parameter can overflow one rate: RateNotFinite).
-        for write in [false, true] {
-            for k in 0..vrs.len() {
-                let vr = match self.scalar(f, vrs[k]) {
-                    Ok(v) => v,
-                    Err(s) => return s,
-                };
-                let mut trial = [0.0];
-                let dest = if write {
-                    &mut out[k..k + 1]
-                } else {
-                    &mut trial
-                };
-                let r = self
-                    .model
-                    .output_derivatives(&[vr], &orders[k..k + 1], dest);
-                if let Err(e) = r {
-                    return self.fail(f, e);
-                }
+        if vrs.is_empty() {
+            return Status::Ok;
+        }
+        // Every value reference a scalar first; a scalar's FMI 3.0 value reference is its FMI
+        // 2.0 one (`variables3`), so the engine takes them as they are, evaluates the rates once
+        // and checks every reference, order and rate before it writes anything.
+        for &v in vrs {
+            match self.scalar(f, v) {
+                Ok(s) => debug_assert_eq!(s, v),
+                Err(s) => return s,
             }
         }
-        Status::Ok
+        match self.model.output_derivatives(vrs, orders, out) {
+            Ok(()) => Status::Ok,
+            Err(e) => self.fail(f, e),
+        }
     }
 
     /// fmi3DoStep. Leaving the stroke ends the run inside the step: fmi3OK with

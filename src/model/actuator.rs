@@ -65,7 +65,7 @@ impl PlantState {
     #[inline]
     pub fn is_finite(&self) -> bool {
         let [[a, b], [c, e]] = self.h;
-        let z = |x: f64| x * 0.0;
+        let z = crate::math::zero_if_finite;
         (z(self.delta) + z(self.delta_dot))
             + (z(a) + z(b))
             + (z(c) + z(e))

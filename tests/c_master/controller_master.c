@@ -415,7 +415,7 @@ int main(int argc, char **argv) {
     }
     snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", dir);
     snprintf(path, sizeof path, FMU_BINARY, dir, FMI2_PLATFORM, identifier);
-    load_fmi2("controller_master", path, &fmi, has_me, 1);
+    load_fmi2(path, &fmi, has_me, 1);
 
     api();
     table();

@@ -42,18 +42,18 @@ typedef struct {
  * ones, and those of each interface the description declares (`me`, `cs`), must be exported
  * (2.1, 3.2, 4.2); those of an interface it does not declare may be, and are NULL where they
  * are not (a check that calls one to see it refused has nothing to call then). On failure says
- * which (the binary, or the missing function and why it is required) as "<program>: ..." and
+ * which (the binary, or the missing function and why it is required) as "<program_name>: ..." and
  * exits with 2. The library is never closed: its globals stay reachable for the leak checkers. */
-static inline void load_fmi2(const char *program, const char *path, Fmi2 *api, int me, int cs) {
+static inline void load_fmi2(const char *path, Fmi2 *api, int me, int cs) {
     void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
-        fprintf(stderr, "%s: dlopen %s: %s\n", program, path, dlerror());
+        fprintf(stderr, "%s: dlopen %s: %s\n", program_name, path, dlerror());
         exit(2);
     }
 #define FMI2_TAKE(name, required, why)                                                                 \
     *(void **)&api->name = dlsym(lib, "fmi2" #name);                                                   \
     if (!api->name && (required)) {                                                                    \
-        fprintf(stderr, "%s: %s does not export fmi2" #name ", which %s\n", program, path, why);       \
+        fprintf(stderr, "%s: %s does not export fmi2" #name ", which %s\n", program_name, path, why);       \
         exit(2);                                                                                       \
     }
 #define FMI2_COMMON_TAKE(name) FMI2_TAKE(name, 1, "every FMI 2.0 FMU exports (2.1)")

@@ -689,7 +689,7 @@ int main(int argc, char **argv) {
     nx = unknowns(description, "Derivatives", der_index, der_deps);
     snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", dir);
     snprintf(path, sizeof path, FMU_BINARY, dir, FMI2_PLATFORM, identifier);
-    load_fmi2("me_master", path, &fmi, 1, strstr(description, "<CoSimulation") != NULL);
+    load_fmi2(path, &fmi, 1, strstr(description, "<CoSimulation") != NULL);
 
     me_instantiate();
     me_state_table();

@@ -698,7 +698,7 @@ int main(int argc, char **argv) {
     free(xml);
     snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", dir);
     snprintf(path, sizeof path, FMU_BINARY, dir, FMI2_PLATFORM, identifier);
-    load_fmi2("strict_master", path, &fmi, has_model_exchange, 1);
+    load_fmi2(path, &fmi, has_model_exchange, 1);
 
     cs_api();
     cs_instantiate();

@@ -709,7 +709,8 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
         }
         Op::OutputDerivative(i, v, order) => {
             let vr = v.get(is_ctl(w, i));
-            let mut x = 0.0;
+            // A sentinel no refused call may overwrite (0.0 is the rate of a sampled output).
+            let mut x = 7.0;
             let ok = allowed(w, i, Func::GetRealOutputDerivatives);
             let s = check(
                 unsafe { fmi2GetRealOutputDerivatives(comp(w, i), &vr, 1, &order, &mut x) },
@@ -722,7 +723,7 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                 "getRealOutputDerivatives of {vr}: OK with {x}"
             );
             ensure!(
-                s == Status::Ok || x == 0.0,
+                s == Status::Ok || x == 7.0,
                 "getRealOutputDerivatives of {vr}: {s:?}, and {x} written"
             );
         }

@@ -152,7 +152,7 @@ def test_cross_check_packages_of_the_fmi3_fmu(kind):
     1e-9 N: the reference comes from the FMI 2.0 CS face; ME to 1e-5 N)."""
     from fmpy.cross_check.validate_vendor_repo import read_csv, validate_test_fmu
 
-    tool, version, _commit = read_model_description(FMU3).generationTool.split(" ", 2)
+    tool, version = read_model_description(FMU3).generationTool.split()[:2]
     d = FMU_PATH.parents[1] / "cross-check" / "fmus" / "3.0" / kind / "x86_64-linux" / tool / version / "DEActuator"
     assert validate_test_fmu(str(d)) == []
     ref = read_csv(str(d / "DEActuator_ref.csv"))
