@@ -187,6 +187,14 @@ pub enum RestoreError {
     Position { delta: f64, cause: StrokeError },
     /// An applied voltage lies outside [0, V_max].
     Voltage { film: usize, v: f64, v_max: f64 },
+    /// A QLV state h_i of a film (`state` = i - 1) lies beyond the bound that eq 8 keeps it
+    /// within from a relaxed start ([`Plant::qlv_state_bounds`]).
+    Qlv {
+        film: usize,
+        state: usize,
+        h: f64,
+        bound: f64,
+    },
     /// The observer design of eq 19 failed.
     Observer(DesignError),
     /// The controller's state is not one the loop could be in at the time.
@@ -230,6 +238,22 @@ impl std::fmt::Display for RestoreError {
                 f,
                 "the applied voltage V{} = {v} V is outside [0, V_max = {v_max}] V",
                 film + 1
+            ),
+            RestoreError::Qlv {
+                film,
+                state,
+                h,
+                bound,
+            } => write!(
+                f,
+                "the QLV state h{}{} = {h} N of film {} is outside |h| <= {bound} N, twice \
+                 |c{}| (F_max - F_min) over the stroke: from the relaxed start eq 8 keeps it \
+                 within |c{}| (F_max - F_min)",
+                film + 1,
+                state + 1,
+                film + 1,
+                state + 1,
+                state + 1
             ),
             RestoreError::Observer(e) => write!(f, "the observer cannot be designed: {e}"),
             RestoreError::Control(e) => e.fmt(f),
@@ -374,7 +398,8 @@ impl Simulation {
     /// design, QLV factors) are recomputed from `cfg`, which is deterministic, so the run goes on
     /// bit for bit as the saved one would have. The state is checked first: a finite time, a
     /// finite plant state; for a stepped run (Co-Simulation), a position the mechanism can
-    /// reach and voltages in [0, V_max]; a Model Exchange run holds the states the importer set
+    /// reach, voltages in [0, V_max] and QLV states within the bounds of eq 8
+    /// ([`Plant::qlv_state_bounds`]); a Model Exchange run holds the states the importer set
     /// (`fmi2SetContinuousStates` takes any finite values, an integrator's trial states among
     /// them), so it is held to no more than that; a controller state the loop could be in at that time
     /// ([`ControlState::check`]), and for a run that steps on, a time where a step can end
@@ -410,6 +435,23 @@ impl Simulation {
                         v,
                         v_max: cfg.params.v_max,
                     });
+                }
+            }
+            // Force mode integrates eq 8 by RK4, which is accurate (and the bound holds) only
+            // where nu_i solver.max_step <= 1; beyond, the run's own states are not bounded.
+            let bounds = plant.qlv_state_bounds(p.delta);
+            let nu = cfg.params.qlv.nu;
+            for (film, (hj, bj)) in p.h.iter().zip(bounds).enumerate() {
+                for (state, (&h, bound)) in hj.iter().zip(bj).enumerate() {
+                    let exempt = cfg.mode == MotionMode::Force && nu[state] * cfg.max_step > 1.0;
+                    if !exempt && h.abs() > bound {
+                        return Err(RestoreError::Qlv {
+                            film,
+                            state,
+                            h,
+                            bound,
+                        });
+                    }
                 }
             }
         }
@@ -1383,6 +1425,109 @@ mod tests {
                     1e-8 * (1.0 + an.abs())
                 };
                 assert!((an - num).abs() < tol, "{mode:?} {name}: {an} vs {num}");
+            }
+        }
+    }
+
+    /// The largest |h_i| / bound over every step of a run, and the run (to restore its end).
+    fn qlv_ratio(
+        cfg: &Config,
+        steps: usize,
+        drive: impl Fn(f64) -> (f64, [f64; 2]),
+    ) -> (f64, Simulation) {
+        let mut sim = Simulation::new(cfg.clone(), 0.0, &Inputs::default()).unwrap();
+        let bounds = |s: &Simulation| s.plant.qlv_state_bounds(s.state.plant.delta);
+        let mut worst = 0.0f64;
+        for k in 0..steps {
+            let t = k as f64 * 1e-3;
+            let (f_ext, v_cmd) = drive(t);
+            let inputs = Inputs {
+                f_ext: InputPoly::held(t, f_ext),
+                v_cmd,
+                ..Default::default()
+            };
+            sim.do_step(t + 1e-3, &inputs).unwrap();
+            let b = bounds(&sim);
+            for j in 0..2 {
+                for i in 0..2 {
+                    worst = worst.max(sim.state.plant.h[j][i].abs() / b[j][i]);
+                }
+            }
+        }
+        (worst, sim)
+    }
+
+    /// The QLV bound of eq 8 (`Plant::qlv_state_bounds`): the states of a 12 s Fig. 10 run and
+    /// of a force-mode run at other film parameters stay within half of it (the physical
+    /// range) and restore; a state beyond it is refused, named.
+    #[test]
+    fn qlv_states_of_runs_lie_within_their_bound() {
+        let plant = Plant::new(Params::default());
+        let b = plant.qlv_state_bounds(0.0);
+        let fe: Vec<[f64; 2]> = (1..4096)
+            .map(|k| plant.elastic_forces(plant.params.d * (2.0 * k as f64 / 4096.0 - 1.0)))
+            .collect();
+        let (lo, hi) = fe
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), f| (l.min(f[0]), h.max(f[0])));
+        eprintln!(
+            "F_min {lo} F_max {hi} c {:?} bounds {b:?}",
+            plant.params.qlv.c()
+        );
+        let mut force = Config {
+            mode: MotionMode::Force,
+            delta_start: 0.003,
+            ..Config::default()
+        };
+        force.control.enabled = false;
+        force.params.film.yeoh[0] *= 1.7;
+        force.params.film.lambda_p *= 1.1;
+        force.params.qlv.c1 = 0.4;
+        force.params.qlv.nu = [20.0, 0.3];
+        // Force mode as tests/driver.rs drives it: a cosine force and a square-wave voltage.
+        let drive = |t: f64| {
+            let v = if (t / 0.4).fract() < 0.5 {
+                3000.0
+            } else {
+                500.0
+            };
+            (1.4 * (7.0 * t).cos(), [v, 0.0])
+        };
+        let cases: [(Config, usize, &dyn Fn(f64) -> (f64, [f64; 2])); 2] = [
+            (Config::default(), 12_000, &|_| (0.0, [0.0; 2])),
+            (force.clone(), 12_000, &drive),
+        ];
+        for (cfg, steps, drive) in cases {
+            let (worst, sim) = qlv_ratio(&cfg, steps, drive);
+            eprintln!("{:?}: largest |h| / bound {worst}", cfg.mode);
+            assert!(worst < 0.5, "{:?}: {worst}", cfg.mode);
+            let kind = RunKind::Stepped { ended: false };
+            let saved = sim.saved_state();
+            assert!(Simulation::from_state(cfg.clone(), 0.0, saved.clone(), kind).is_ok());
+            let bound = sim.plant.qlv_state_bounds(saved.plant.delta)[0][1];
+            for (h, refused) in [(9e252, true), (bound * 1.001, true), (-bound * 0.49, false)] {
+                let mut forged = saved.clone();
+                forged.plant.h[0][1] = h;
+                let r = Simulation::from_state(cfg.clone(), 0.0, forged.clone(), kind);
+                assert_eq!(r.is_err(), refused, "{h}");
+                if let Err(e) = r {
+                    assert!(
+                        matches!(
+                            e,
+                            RestoreError::Qlv {
+                                film: 0,
+                                state: 1,
+                                ..
+                            }
+                        ),
+                        "{e:?}"
+                    );
+                    let text = e.to_string();
+                    assert!(text.starts_with(&format!("the QLV state h12 = {h} N of film 1")));
+                    assert!(text.contains("eq 8"), "{text}");
+                }
+                // Model Exchange holds any finite state.
+                assert!(Simulation::from_state(cfg.clone(), 0.0, forged, RunKind::TimeSet).is_ok());
             }
         }
     }

@@ -442,6 +442,48 @@ impl Plant {
         ]
     }
 
+    /// The bounds |h_i| <= B of the QLV states of each film (eq 8) that any run started relaxed
+    /// keeps: B[j][i] = 2 |c_i| S_j + 1e-12 N, S_j the span of F_e of film j over the admissible
+    /// positions of the stroke, with 0 (see below). Integrating eq 8 by parts from the start
+    /// (h = 0, [`Self::relaxed_state`]) gives h_i(t) = c_i [F_e(t) - Fbar_i(t)], Fbar_i a
+    /// convex combination of past F_e (weights e^(-nu_i t) on F_e(0) and
+    /// nu_i e^(-nu_i (t - tau)) dtau); a jump of position (imposed motion) keeps it. Every past
+    /// position lay in the stroke, so |h_i| <= |c_i| (F_max - F_min). The integrators are not
+    /// exact: the Gauss weights of [`qlv::update_imposed`] are positive and, with the decay,
+    /// sum to at most 1 (less at large nu_i dt, down to 0), so Fbar_i lies between 0 and the
+    /// convex combination: hence the span [min(F_min, 0), max(F_max, 0)] (F_e(0) = 0: at the
+    /// default stroke the same as F_max - F_min to 1e-4). RK4 (force mode) errs by O((nu_i dt)^5)
+    /// per substep where nu_i dt <= 1 ([`Self::qlv_state_bounds`]'s callers exempt larger), and
+    /// the sampled extremes miss the true ones by O(1/N^2): the factor 2 covers both with room;
+    /// the floor covers rounding at c_i = 0. F_e is not assumed monotonic: it is sampled at
+    /// 4095 interior points of the stroke and at `delta` (an admissible position, so the set is
+    /// never empty), skipping positions where the spring does not assemble. For a restore, not
+    /// the step path.
+    pub fn qlv_state_bounds(&self, delta: f64) -> [[f64; PRONY]; FILMS] {
+        const N: usize = 4096;
+        let d = self.params.d;
+        let mut lo = [0.0f64; FILMS];
+        let mut hi = [0.0f64; FILMS];
+        let samples = (1..N).map(|k| -d + 2.0 * d * k as f64 / N as f64);
+        for x in samples.chain(std::iter::once(delta)) {
+            if self.check_stroke(x).is_err() {
+                continue;
+            }
+            let fe = self.elastic_forces(x);
+            for j in 0..FILMS {
+                lo[j] = lo[j].min(fe[j]);
+                hi[j] = hi[j].max(fe[j]);
+            }
+        }
+        let mut out = [[0.0; PRONY]; FILMS];
+        for j in 0..FILMS {
+            for i in 0..PRONY {
+                out[j][i] = 2.0 * self.c[i].abs() * (hi[j] - lo[j]) + 1e-12;
+            }
+        }
+        out
+    }
+
     /// The forces of eq 12 at f64 values, with the elastic forces `fe` at delta already known
     /// ([`Self::elastic_forces`]): the numbers of [`Self::forces`].
     #[inline]
