@@ -246,7 +246,7 @@ impl std::fmt::Display for RestoreError {
                 bound,
             } => write!(
                 f,
-                "the QLV state h{}{} = {h} N of film {} is outside |h| <= {bound} N, twice \
+                "the QLV state h{}{} = {h:e} N of film {} is outside |h| <= {bound} N, twice \
                  |c{}| (F_max - F_min) over the stroke: from the relaxed start eq 8 keeps it \
                  within |c{}| (F_max - F_min)",
                 film + 1,
@@ -1523,7 +1523,7 @@ mod tests {
                         "{e:?}"
                     );
                     let text = e.to_string();
-                    assert!(text.starts_with(&format!("the QLV state h12 = {h} N of film 1")));
+                    assert!(text.starts_with(&format!("the QLV state h12 = {h:e} N of film 1")));
                     assert!(text.contains("eq 8"), "{text}");
                 }
                 // Model Exchange holds any finite state.

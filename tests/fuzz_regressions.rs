@@ -415,8 +415,8 @@ fn the_controller_guid_instantiates_the_controller() {
 /// a Model Exchange instance accepted, through SetContinuousStates, an applied voltage of
 /// -2.3e-6 V (an integrator's trial state), and then refused the state it had itself
 /// serialized ("the applied voltage V1 ... is outside [0, V_max]"). A Model Exchange state is
-/// held to what SetContinuousStates accepts: any finite values, a voltage below zero and a
-/// position beyond the stroke among them. Both faces share the rule; here through FMI 2.0.
+/// held to what SetContinuousStates accepts: any finite values, a voltage below zero, a
+/// position beyond the stroke and a QLV state beyond the bound of eq 8 among them. Both faces share the rule; here through FMI 2.0.
 #[test]
 fn a_model_exchange_state_the_importer_set_round_trips() {
     use de_actuator::sim::N_STATES;
@@ -426,6 +426,7 @@ fn a_model_exchange_state_the_importer_set_round_trips() {
         ("V1 below zero", v1, -2.3e-6),
         ("V2 above V_max", v1 + 1, 7000.0),
         ("delta beyond the stroke", 0, 0.03),
+        ("h12 beyond the QLV bound of eq 8", 3, 9e252),
     ] {
         let (a, _log_a, _cb_a, mut x) = model_exchange_at_half_a_millisecond(None);
         unsafe {

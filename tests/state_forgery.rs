@@ -8,7 +8,7 @@ use common::{deserialize, get_state, serialize, Fmu};
 use de_actuator::fmi2::exports::*;
 use de_actuator::fmi2::types::*;
 use de_actuator::fmu_state::crc32;
-use de_actuator::model::PlantState;
+use de_actuator::model::{Params, Plant, PlantState};
 use de_actuator::variables::{by_name, index_of};
 use serde::{Deserialize, Serialize};
 use std::ptr;
@@ -292,6 +292,11 @@ fn content_rules_refuse_and_change_nothing() {
             "substep grid point at",
         ),
         (
+            "a QLV state beyond the bound of eq 8",
+            |s| s.sim.as_mut().unwrap().plant.h[0][1] = 9e252,
+            "the QLV state h12 = 9e252 N of film 1 is outside |h| <= ",
+        ),
+        (
             "settled values without a run",
             |s| s.sim = None,
             "settled initialization values saved without a run",
@@ -523,4 +528,141 @@ fn an_overflowing_run_is_discarded_and_round_trips() {
     assert_eq!(f.set_real("F_ext_in", 1e307), Status::Ok);
     assert_eq!(f.step(1e-3, 1e-3), Status::Discard);
     assert_eq!(f.real("F_int"), 1e307);
+}
+
+/// The QLV states h_i (eq 8) of a Co-Simulation state: from the relaxed start,
+/// h_i = c_i [F_e - Fbar_i] with Fbar_i a convex combination of past F_e over the stroke, so
+/// |h_i| <= |c_i| (F_max - F_min). A state beyond twice that (the FMU's bound) is refused,
+/// named, changing nothing; one inside the physical range is accepted and steps on. The
+/// states of real runs (profile and force mode, to 12 s) lie well inside.
+#[test]
+fn qlv_states_beyond_eq_8_are_refused() {
+    // Force mode at other film and QLV parameters, driven as tests/driver.rs drives it (a
+    // cosine force, a square-wave voltage); the profile run is the default, Fig. 10.
+    let p0 = Params::default();
+    let mut p1 = p0.clone();
+    p1.film.yeoh[0] *= 1.7;
+    p1.film.lambda_p *= 1.1;
+    p1.qlv.c1 = 0.4;
+    p1.qlv.nu = [20.0, 0.3];
+    let force_reals = [
+        ("motion.delta_start", 0.003),
+        ("film.C1", p1.film.yeoh[0]),
+        ("film.lambda_p", p1.film.lambda_p),
+        ("qlv.c1", p1.qlv.c1),
+        ("qlv.nu1", p1.qlv.nu[0]),
+        ("qlv.nu2", p1.qlv.nu[1]),
+    ];
+    let drive = |f: &Fmu, k: usize| {
+        let t = k as f64 * 1e-3;
+        f.set_real("F_ext_in", 1.4 * (7.0 * t).cos());
+        f.set_real("V1_in", if k % 400 < 200 { 3000.0 } else { 500.0 });
+    };
+    let force = || Fmu::open_loop(&force_reals, &[("motion.mode", 3)]);
+    let runs: [(&str, &dyn Fn() -> Fmu, Params); 2] = [
+        ("profile", &|| Fmu::started(&[], &[]), p0),
+        ("force", &force, p1),
+    ];
+    let step = |f: &Fmu, mode: &str, k: usize| {
+        if mode == "force" {
+            drive(f, k);
+        }
+        assert_eq!(
+            f.step(k as f64 * 1e-3, 1e-3),
+            Status::Ok,
+            "{mode} at {k} ms"
+        );
+    };
+    for (mode, make, params) in runs {
+        let plant = Plant::new(params);
+        let d = plant.params.d;
+        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+        for k in 1..10_000 {
+            let fe = plant.elastic_forces(d * (k as f64 / 5_000.0 - 1.0));
+            for j in 0..2 {
+                lo[j] = lo[j].min(fe[j]);
+                hi[j] = hi[j].max(fe[j]);
+            }
+        }
+        let c = plant.params.qlv.c();
+        let f = make();
+        for k in 0..100 {
+            step(&f, mode, k);
+        }
+        let b = serialize(&f, get_state(&f));
+        let (head, good) = decode(&b);
+        let delta = good.sim.as_ref().unwrap().plant.delta;
+        let bound = plant.qlv_state_bounds(delta);
+        for (j, i) in [(0, 1), (1, 0)] {
+            let physical = c[i].abs() * (hi[j] - lo[j]);
+            assert!(
+                bound[j][i] >= 2.0 * physical,
+                "{mode}: {bound:?} vs {physical}"
+            );
+            let seen = good.sim.as_ref().unwrap().plant.h[j][i].abs();
+            assert!(
+                seen < 0.5 * bound[j][i],
+                "{mode}: h{}{} = {seen}",
+                j + 1,
+                i + 1
+            );
+            let forged = |h: f64| {
+                let mut s = good.clone();
+                s.sim.as_mut().unwrap().plant.h[j][i] = h;
+                encode(&head, &s)
+            };
+            let own = serialize(&f, get_state(&f));
+            for h in [9e252, -9e252, bound[j][i] * 1.001, -bound[j][i] * 1.001] {
+                let bytes = forged(h);
+                let (st, p) = deserialize(&f, &bytes);
+                assert_eq!(st, Status::Error, "{mode}: h = {h} accepted");
+                assert!(p.is_null());
+                let msg = f.last_message();
+                let name = format!(
+                    "the QLV state h{}{} = {h:e} N of film {}",
+                    j + 1,
+                    i + 1,
+                    j + 1
+                );
+                assert!(msg.contains(&name) && msg.contains("eq 8"), "{mode}: {msg}");
+                assert_eq!(
+                    serialize(&f, get_state(&f)),
+                    own,
+                    "{mode}: the instance changed"
+                );
+            }
+            // Just inside the physical range, with the sign of c_i (F_e above its mean).
+            let probe = Fmu::new();
+            let (st, p) = deserialize(&probe, &forged(0.99 * physical * c[i].signum()));
+            assert_eq!(st, Status::Ok, "{mode}: {:?}", probe.messages());
+            assert_eq!(set_state(&probe, p), Status::Ok);
+            assert_eq!(
+                probe.step(0.1, 1e-3),
+                Status::Ok,
+                "{mode}: {:?}",
+                probe.messages()
+            );
+        }
+        // On to 12 s (the default run is the paper's Fig. 10): the end state restores.
+        for k in 100..12_000 {
+            step(&f, mode, k);
+        }
+        let b = serialize(&f, get_state(&f));
+        let end = decode(&b).1.sim.unwrap().plant;
+        let bound = plant.qlv_state_bounds(end.delta);
+        for j in 0..2 {
+            for i in 0..2 {
+                let ratio = end.h[j][i].abs() / bound[j][i];
+                eprintln!("{mode} at 12 s: |h{}{}| / bound = {ratio}", j + 1, i + 1);
+                assert!(ratio < 0.5, "{mode}: h{}{} = {}", j + 1, i + 1, end.h[j][i]);
+            }
+        }
+        let probe = Fmu::new();
+        assert_eq!(
+            deserialize(&probe, &b).0,
+            Status::Ok,
+            "{mode}: {:?}",
+            probe.messages()
+        );
+    }
 }

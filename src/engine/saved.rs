@@ -651,6 +651,39 @@ mod tests {
         );
     }
 
+    /// sim.plant.h: a stepped run's QLV states lie within the bound of eq 8, named; Model
+    /// Exchange holds any finite state.
+    #[test]
+    fn rule_qlv_states_within_eq_8() {
+        let mut s = running(Interface::CoSimulation, 1e-3);
+        s.sim.as_mut().unwrap().plant.h[1][0] = 9e252;
+        let (e, text) = refused(s);
+        assert!(
+            matches!(
+                e,
+                ContentError::Run(RestoreError::Qlv {
+                    film: 1,
+                    state: 0,
+                    h: 9e252,
+                    ..
+                })
+            ),
+            "{e:?}"
+        );
+        let want = "the QLV state h21 = 9e252 N of film 2 is outside |h| <= ";
+        assert!(text.starts_with(want), "{text}");
+        assert!(
+            text.ends_with(
+                " N, twice |c1| (F_max - F_min) over the stroke: from the relaxed start eq 8 \
+                 keeps it within |c1| (F_max - F_min)"
+            ),
+            "{text}"
+        );
+        let mut s = running(Interface::ModelExchange, 0.0);
+        s.sim.as_mut().unwrap().plant.h[1][0] = 9e252;
+        assert!(s.into_model(Interface::ModelExchange).is_ok());
+    }
+
     /// sim.time: a stepped run's time is on the grid or beyond its tolerance; the start time
     /// and Model Exchange times are free.
     #[test]

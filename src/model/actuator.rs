@@ -452,21 +452,28 @@ impl Plant {
     /// exact: the Gauss weights of [`qlv::update_imposed`] are positive and, with the decay,
     /// sum to at most 1 (less at large nu_i dt, down to 0), so Fbar_i lies between 0 and the
     /// convex combination: hence the span [min(F_min, 0), max(F_max, 0)] (F_e(0) = 0: at the
-    /// default stroke the same as F_max - F_min to 1e-4). RK4 (force mode) errs by O((nu_i dt)^5)
-    /// per substep where nu_i dt <= 1 ([`Self::qlv_state_bounds`]'s callers exempt larger), and
-    /// the sampled extremes miss the true ones by O(1/N^2): the factor 2 covers both with room;
-    /// the floor covers rounding at c_i = 0. F_e is not assumed monotonic: it is sampled at
-    /// 4095 interior points of the stroke and at `delta` (an admissible position, so the set is
-    /// never empty), skipping positions where the spring does not assemble. For a restore, not
-    /// the step path.
+    /// default stroke the same as F_max - F_min to 2e-4). RK4 (force mode) errs by O((nu_i dt)^5)
+    /// per substep where nu_i dt <= 1 (the restore exempts larger), and sampled interior
+    /// extremes miss the true ones by O(1/N^2): the factor 2 covers both with room; the floor
+    /// covers rounding at c_i = 0. F_e is not assumed monotonic: it is sampled at N + 1 = 4097
+    /// points of [-d, d] (the ends only where the spring assembles over the whole stroke, the
+    /// others where [`Self::check_stroke`] admits them) and at `delta` (admissible, so the set
+    /// is never empty). About 8000 evaluations of eq 9: for a restore, not the step path.
     pub fn qlv_state_bounds(&self, delta: f64) -> [[f64; PRONY]; FILMS] {
         const N: usize = 4096;
         let d = self.params.d;
         let mut lo = [0.0f64; FILMS];
         let mut hi = [0.0f64; FILMS];
-        let samples = (1..N).map(|k| -d + 2.0 * d * k as f64 / N as f64);
-        for x in samples.chain(std::iter::once(delta)) {
-            if self.check_stroke(x).is_err() {
+        let samples = (0..=N).map(|k| -d + 2.0 * d * k as f64 / N as f64);
+        for (k, x) in samples.chain(std::iter::once(delta)).enumerate() {
+            // The ends +-d: the limits of the open stroke, where the spring assembles there.
+            let end = k == 0 || k == N;
+            let admissible = if end {
+                self.assembles_over_stroke
+            } else {
+                self.check_stroke(x).is_ok()
+            };
+            if !admissible {
                 continue;
             }
             let fe = self.elastic_forces(x);
