@@ -1447,10 +1447,9 @@ mod tests {
                 ..Default::default()
             };
             sim.do_step(t + 1e-3, &inputs).unwrap();
-            let b = bounds(&sim);
-            for j in 0..2 {
-                for i in 0..2 {
-                    worst = worst.max(sim.state.plant.h[j][i].abs() / b[j][i]);
+            for (hj, bj) in sim.state.plant.h.iter().zip(bounds(&sim)) {
+                for (h, b) in hj.iter().zip(bj) {
+                    worst = worst.max(h.abs() / b);
                 }
             }
         }
@@ -1493,7 +1492,8 @@ mod tests {
             };
             (1.4 * (7.0 * t).cos(), [v, 0.0])
         };
-        let cases: [(Config, usize, &dyn Fn(f64) -> (f64, [f64; 2])); 2] = [
+        type Drive<'a> = &'a dyn Fn(f64) -> (f64, [f64; 2]);
+        let cases: [(Config, usize, Drive); 2] = [
             (Config::default(), 12_000, &|_| (0.0, [0.0; 2])),
             (force.clone(), 12_000, &drive),
         ];

@@ -650,12 +650,10 @@ fn qlv_states_beyond_eq_8_are_refused() {
         let b = serialize(&f, get_state(&f));
         let end = decode(&b).1.sim.unwrap().plant;
         let bound = plant.qlv_state_bounds(end.delta);
-        for j in 0..2 {
-            for i in 0..2 {
-                let ratio = end.h[j][i].abs() / bound[j][i];
-                eprintln!("{mode} at 12 s: |h{}{}| / bound = {ratio}", j + 1, i + 1);
-                assert!(ratio < 0.5, "{mode}: h{}{} = {}", j + 1, i + 1, end.h[j][i]);
-            }
+        for (j, i) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+            let ratio = end.h[j][i].abs() / bound[j][i];
+            eprintln!("{mode} at 12 s: |h{}{}| / bound = {ratio}", j + 1, i + 1);
+            assert!(ratio < 0.5, "{mode}: h{}{} = {}", j + 1, i + 1, end.h[j][i]);
         }
         let probe = Fmu::new();
         assert_eq!(

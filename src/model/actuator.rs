@@ -482,13 +482,7 @@ impl Plant {
                 hi[j] = hi[j].max(fe[j]);
             }
         }
-        let mut out = [[0.0; PRONY]; FILMS];
-        for j in 0..FILMS {
-            for i in 0..PRONY {
-                out[j][i] = 2.0 * self.c[i].abs() * (hi[j] - lo[j]) + 1e-12;
-            }
-        }
-        out
+        std::array::from_fn(|j| self.c.map(|ci| 2.0 * ci.abs() * (hi[j] - lo[j]) + 1e-12))
     }
 
     /// The forces of eq 12 at f64 values, with the elastic forces `fe` at delta already known
