@@ -166,9 +166,14 @@ fn replay_state(f: &Fmu, data: &[u8]) -> (Status, Fmi2FmuState, String, bool) {
 /// An fmu_state input refused with a message that contains each of `why`, the instance
 /// untouched and no handle made.
 fn assert_refused(name: &str, why: &[&str]) {
+    assert_refused_bytes(name, &input("fmu_state", name), why);
+}
+
+/// As [`assert_refused`], for an input given by its bytes.
+fn assert_refused_bytes(name: &str, data: &[u8], why: &[&str]) {
     let f = Fmu::started(&[], &[]);
     assert_eq!(f.step(0.0, 1e-3), Status::Ok);
-    let (st, s, msg, same) = replay_state(&f, &input("fmu_state", name));
+    let (st, s, msg, same) = replay_state(&f, data);
     assert_eq!(st, Status::Error, "{name} accepted");
     assert!(s.is_null(), "{name}: a handle for a refused state");
     assert!(same, "{name}: the refusal changed the instance");
@@ -873,11 +878,30 @@ fn model_exchange_values_that_overflow_are_a_discard() {
 /// accepted; its next step was refused for a documented reason (the stop time), and the forged
 /// output stayed, far outside the stroke. A Co-Simulation run writes delta, delta_dot, V1 and
 /// V2 from its plant state: a state whose saved ones differ from it is refused, naming the
-/// output, and the instance is unchanged.
+/// output, and the instance is unchanged. Its QLV state h21 = 9e252 N is refused first now
+/// (issue 24: the bound of eq 8); with that state set to 0 (and the checksum resealed), the
+/// outputs are.
 #[test]
 fn a_state_whose_outputs_are_not_its_plant_state_is_refused() {
+    let name = "output_not_the_state";
     assert_refused(
-        "output_not_the_state",
+        name,
+        &[
+            "the QLV state h21 = 8.978116741253313e252 N of film 2",
+            "eq 8",
+        ],
+    );
+    let mut data = input("fmu_state", name);
+    let h = 8.978116741253313e252f64.to_le_bytes();
+    let at: Vec<usize> = (0..data.len() - 8)
+        .filter(|&i| data[i..i + 8] == h)
+        .collect();
+    assert_eq!(at.len(), 1, "the QLV state's bytes occur once");
+    data[at[0]..at[0] + 8].copy_from_slice(&0.0f64.to_le_bytes());
+    data[0] |= 1; // reseal
+    assert_refused_bytes(
+        name,
+        &data,
         &[
             "delta = -8727484796023266",
             "plant state holds 0.00009424638433144006",
