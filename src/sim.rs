@@ -439,19 +439,29 @@ impl Simulation {
             }
             // Force mode integrates eq 8 by RK4, which is accurate (and the bound holds) only
             // where nu_i solver.max_step <= 1; beyond, the run's own states are not bounded.
-            let bounds = plant.qlv_state_bounds(p.delta);
+            // The quick bounds are never more than the full ones: a state within them is
+            // within the full ones, which are computed only for a state beyond.
             let nu = cfg.params.qlv.nu;
-            for (film, (hj, bj)) in p.h.iter().zip(bounds).enumerate() {
-                for (state, (&h, bound)) in hj.iter().zip(bj).enumerate() {
-                    let exempt = cfg.mode == MotionMode::Force && nu[state] * cfg.max_step > 1.0;
-                    if !exempt && h.abs() > bound {
-                        return Err(RestoreError::Qlv {
-                            film,
-                            state,
-                            h,
-                            bound,
-                        });
+            let beyond = |bounds: [[f64; 2]; 2]| {
+                for (film, (hj, bj)) in p.h.iter().zip(bounds).enumerate() {
+                    for (state, (&h, bound)) in hj.iter().zip(bj).enumerate() {
+                        let exempt =
+                            cfg.mode == MotionMode::Force && nu[state] * cfg.max_step > 1.0;
+                        if !exempt && h.abs() > bound {
+                            return Some(RestoreError::Qlv {
+                                film,
+                                state,
+                                h,
+                                bound,
+                            });
+                        }
                     }
+                }
+                None
+            };
+            if beyond(plant.qlv_state_bounds_quick(p.delta)).is_some() {
+                if let Some(e) = beyond(plant.qlv_state_bounds(p.delta)) {
+                    return Err(e);
                 }
             }
         }
@@ -1429,14 +1439,15 @@ mod tests {
         }
     }
 
-    /// The largest |h_i| / bound over every step of a run, and the run (to restore its end).
+    /// The largest |h_i| / bound over every step of a run, against the quick bounds (never more
+    /// than the full ones, so the ratio to the full ones is at most this), and the run.
     fn qlv_ratio(
         cfg: &Config,
         steps: usize,
         drive: impl Fn(f64) -> (f64, [f64; 2]),
     ) -> (f64, Simulation) {
         let mut sim = Simulation::new(cfg.clone(), 0.0, &Inputs::default()).unwrap();
-        let bounds = |s: &Simulation| s.plant.qlv_state_bounds(s.state.plant.delta);
+        let bounds = |s: &Simulation| s.plant.qlv_state_bounds_quick(s.state.plant.delta);
         let mut worst = 0.0f64;
         for k in 0..steps {
             let t = k as f64 * 1e-3;

@@ -201,6 +201,10 @@ pub struct Plant {
     assembles_over_stroke: bool,
 }
 
+/// The intervals over the stroke at whose ends F_e is sampled for the QLV bounds of eq 8
+/// ([`Plant::qlv_state_bounds`]).
+const QLV_SAMPLES: usize = 4096;
+
 impl Plant {
     pub fn new(params: Params) -> Self {
         Plant {
@@ -460,12 +464,30 @@ impl Plant {
     /// others where [`Self::check_stroke`] admits them) and at `delta` (admissible, so the set
     /// is never empty). About 8000 evaluations of eq 9: for a restore, not the step path.
     pub fn qlv_state_bounds(&self, delta: f64) -> [[f64; PRONY]; FILMS] {
-        const N: usize = 4096;
+        self.qlv_bounds_over(delta, 0..=QLV_SAMPLES)
+    }
+
+    /// The same bounds from five of those points (both ends, their neighbours, the middle) and
+    /// `delta`: never more than [`Self::qlv_state_bounds`], and the same where F_e is monotonic
+    /// over the stroke. A restore accepts the states within these at once (a run's states keep
+    /// to a third of them) and computes the full bound only for one beyond (about 45 us).
+    pub fn qlv_state_bounds_quick(&self, delta: f64) -> [[f64; PRONY]; FILMS] {
+        const N: usize = QLV_SAMPLES;
+        self.qlv_bounds_over(delta, [0, 1, N / 2, N - 1, N].into_iter())
+    }
+
+    /// The bounds from the sample points `ks` of `0..=QLV_SAMPLES` and `delta`.
+    fn qlv_bounds_over(
+        &self,
+        delta: f64,
+        ks: impl Iterator<Item = usize>,
+    ) -> [[f64; PRONY]; FILMS] {
+        const N: usize = QLV_SAMPLES;
         let d = self.params.d;
         let mut lo = [0.0f64; FILMS];
         let mut hi = [0.0f64; FILMS];
-        let samples = (0..=N).map(|k| -d + 2.0 * d * k as f64 / N as f64);
-        for (k, x) in samples.chain(std::iter::once(delta)).enumerate() {
+        let samples = ks.map(|k| (k, -d + 2.0 * d * k as f64 / N as f64));
+        for (k, x) in samples.chain(std::iter::once((N + 1, delta))) {
             // The ends +-d: the limits of the open stroke, where the spring assembles there.
             let end = k == 0 || k == N;
             let admissible = if end {
@@ -760,5 +782,45 @@ mod tests {
         assert!((v / 6700.0 - (1.0 - (-1f64).exp())).abs() < 1e-12);
         assert_eq!(plant.clamp_command(9000.0), 6700.0);
         assert_eq!(plant.clamp_command(-5.0), 0.0);
+    }
+
+    /// The quick QLV bounds (five points and delta) are never more than the full ones (4097
+    /// points and delta), at the defaults, with a softening Yeoh film (C2 < 0: F_e may turn
+    /// over inside the stroke), other pre-stretches and strokes and positions; at the
+    /// defaults, where F_e is monotonic over the stroke, they are the full ones to 1e-9.
+    #[test]
+    fn quick_qlv_bounds_never_exceed_the_full_ones() {
+        let mut cases = vec![Params::default()];
+        for (c2, lambda_p, d) in [
+            (-2000.0, 4.0, 0.02),
+            (151.0, 2.5, 0.03),
+            (-800.0, 5.5, 0.01),
+        ] {
+            let mut p = Params::default();
+            p.film.yeoh[1] = c2;
+            p.film.lambda_p = lambda_p;
+            p.d = d;
+            cases.push(p);
+        }
+        for (n, p) in cases.into_iter().enumerate() {
+            let plant = Plant::new(p);
+            let d = plant.params.d;
+            for delta in [0.0, 0.3 * d, -0.9 * d] {
+                let quick = plant.qlv_state_bounds_quick(delta);
+                let full = plant.qlv_state_bounds(delta);
+                for j in 0..FILMS {
+                    for i in 0..PRONY {
+                        assert!(
+                            quick[j][i] <= full[j][i],
+                            "case {n}, delta {delta}: {quick:?} {full:?}"
+                        );
+                        if n == 0 {
+                            let rel = (full[j][i] - quick[j][i]) / full[j][i];
+                            assert!(rel < 1e-9, "defaults, delta {delta}: {quick:?} {full:?}");
+                        }
+                    }
+                }
+            }
+        }
     }
 }
