@@ -957,19 +957,42 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
         Op::NewDiscreteStates(i) => {
             let ok = allowed(w, i, Func::NewDiscreteStates);
             let mut info = EventInfo::default();
+            let logged = |w: &World| {
+                w.inst[i]
+                    .as_ref()
+                    .map_or(0, |x| x._log.lock().unwrap().len())
+            };
+            let before = logged(w);
             let s = check(
                 unsafe { fmi2NewDiscreteStates(comp(w, i), &mut info) },
                 ok,
                 "newDiscreteStates",
             )?;
-            let skipped = s == Status::Error
-                && w.inst[i].as_ref().is_some_and(|x| {
+            let told_skipped = |w: &World| {
+                w.inst[i].as_ref().is_some_and(|x| {
                     x._log
                         .lock()
                         .unwrap()
                         .last()
                         .is_some_and(|m| m.2.contains("(the next event time) was skipped"))
-                });
+                })
+            };
+            // Whether the update was refused for a time event the importer passed: the FMU
+            // says so. With its error messages off (fmi2SetDebugLogging(fmi2False) of every
+            // category), it says nothing: the model then turns logStatusError on, asks again
+            // (a refused update changes nothing) and turns it off again.
+            let skipped = s == Status::Error
+                && if logged(w) > before {
+                    told_skipped(w)
+                } else {
+                    let errors = [c"logStatusError".as_ptr()];
+                    let c = comp(w, i);
+                    unsafe { fmi2SetDebugLogging(c, 1, 1, errors.as_ptr()) };
+                    let again = unsafe { fmi2NewDiscreteStates(c, &mut info) };
+                    let told = again == Status::Error && told_skipped(w);
+                    unsafe { fmi2SetDebugLogging(c, 0, 1, errors.as_ptr()) };
+                    told
+                };
             if ok && !skipped {
                 ensure_eq!(s, Status::Ok);
                 let x = w.inst[i].as_mut().unwrap();
