@@ -187,13 +187,14 @@ pub enum RestoreError {
     Position { delta: f64, cause: StrokeError },
     /// An applied voltage lies outside [0, V_max].
     Voltage { film: usize, v: f64, v_max: f64 },
-    /// A QLV state h_i of a film (`state` = i - 1) lies beyond the bound that eq 8 keeps it
-    /// within from a relaxed start ([`Plant::qlv_state_bounds`]).
+    /// A QLV state h_i of a film (`state` = i - 1) lies outside the values eq 8 reaches from
+    /// a relaxed start at the saved position ([`Plant::qlv_state_limits`]).
     Qlv {
         film: usize,
         state: usize,
         h: f64,
-        bound: f64,
+        low: f64,
+        high: f64,
     },
     /// The observer design of eq 19 failed.
     Observer(DesignError),
@@ -243,16 +244,17 @@ impl std::fmt::Display for RestoreError {
                 film,
                 state,
                 h,
-                bound,
+                low,
+                high,
             } => write!(
                 f,
-                "the QLV state h{}{} = {h:e} N of film {} is outside |h| <= {bound} N, twice \
-                 |c{}| (F_max - F_min) over the stroke: from the relaxed start eq 8 keeps it \
-                 within |c{}| (F_max - F_min)",
+                "the QLV state h{}{} = {h:e} N of film {} is outside [{low:e}, {high:e}] N, the \
+                 values eq 8 reaches at this position from a relaxed start: h = c{} (F_e - Fbar), \
+                 Fbar a weighted mean of the film's past elastic forces (with 0, widened by their \
+                 span)",
                 film + 1,
                 state + 1,
                 film + 1,
-                state + 1,
                 state + 1
             ),
             RestoreError::Observer(e) => write!(f, "the observer cannot be designed: {e}"),
@@ -398,8 +400,8 @@ impl Simulation {
     /// design, QLV factors) are recomputed from `cfg`, which is deterministic, so the run goes on
     /// bit for bit as the saved one would have. The state is checked first: a finite time, a
     /// finite plant state; for a stepped run (Co-Simulation), a position the mechanism can
-    /// reach, voltages in [0, V_max] and QLV states within the bounds of eq 8
-    /// ([`Plant::qlv_state_bounds`]); a Model Exchange run holds the states the importer set
+    /// reach, voltages in [0, V_max] and, for imposed motion, QLV states eq 8 can reach
+    /// ([`Plant::qlv_state_limits`]); a Model Exchange run holds the states the importer set
     /// (`fmi2SetContinuousStates` takes any finite values, an integrator's trial states among
     /// them), so it is held to no more than that; a controller state the loop could be in at that time
     /// ([`ControlState::check`]), and for a run that steps on, a time where a step can end
@@ -437,31 +439,17 @@ impl Simulation {
                     });
                 }
             }
-            // Force mode integrates eq 8 by RK4, which is accurate (and the bound holds) only
-            // where nu_i solver.max_step <= 1; beyond, the run's own states are not bounded.
-            // The quick bounds are never more than the full ones: a state within them is
-            // within the full ones, which are computed only for a state beyond.
-            let nu = cfg.params.qlv.nu;
-            let beyond = |bounds: [[f64; 2]; 2]| {
-                for (film, (hj, bj)) in p.h.iter().zip(bounds).enumerate() {
-                    for (state, (&h, bound)) in hj.iter().zip(bj).enumerate() {
-                        let exempt =
-                            cfg.mode == MotionMode::Force && nu[state] * cfg.max_step > 1.0;
-                        if !exempt && h.abs() > bound {
-                            return Some(RestoreError::Qlv {
-                                film,
-                                state,
-                                h,
-                                bound,
-                            });
-                        }
-                    }
-                }
-                None
-            };
-            if beyond(plant.qlv_state_bounds_quick(p.delta)).is_some() {
-                if let Some(e) = beyond(plant.qlv_state_bounds(p.delta)) {
-                    return Err(e);
+            // Imposed motion only: force mode integrates eq 8 by RK4, whose states keep no
+            // such relation to F_e ([`Plant::qlv_state_limits`]).
+            if cfg.mode != MotionMode::Force {
+                if let Some((film, state, h, (low, high))) = plant.qlv_state_beyond(p.h, p.delta) {
+                    return Err(RestoreError::Qlv {
+                        film,
+                        state,
+                        h,
+                        low,
+                        high,
+                    });
                 }
             }
         }
@@ -1439,107 +1427,178 @@ mod tests {
         }
     }
 
-    /// The largest |h_i| / bound over every step of a run, against the quick bounds (never more
-    /// than the full ones, so the ratio to the full ones is at most this), and the run.
-    fn qlv_ratio(
+    /// A run of `steps` steps of `dt` from the relaxed start, `drive(t)` giving its inputs, and
+    /// the most that the Fbar_i its QLV states imply (`F_e - h_i / c_i`, eq 8) leave the span
+    /// [lo, hi] of F_e over the stroke with 0, sampled here on its own, as a fraction of the
+    /// span: at most rounding for imposed motion, by the argument of `Plant::qlv_state_limits`.
+    fn qlv_excess(
         cfg: &Config,
         steps: usize,
-        drive: impl Fn(f64) -> (f64, [f64; 2]),
+        dt: f64,
+        drive: impl Fn(f64) -> Inputs,
     ) -> (f64, Simulation) {
-        let mut sim = Simulation::new(cfg.clone(), 0.0, &Inputs::default()).unwrap();
-        let bounds = |s: &Simulation| s.plant.qlv_state_bounds_quick(s.state.plant.delta);
+        let mut sim = Simulation::new(cfg.clone(), 0.0, &drive(0.0)).unwrap();
+        let plant = &sim.plant;
+        let d = plant.params.d;
+        let (mut lo, mut hi) = ([0.0f64; 2], [0.0f64; 2]);
+        for k in 1..4096 {
+            let fe = plant.elastic_forces(-d + 2.0 * d * k as f64 / 4096.0);
+            for j in 0..2 {
+                lo[j] = lo[j].min(fe[j]);
+                hi[j] = hi[j].max(fe[j]);
+            }
+        }
+        let c = plant.params.qlv.c();
         let mut worst = 0.0f64;
         for k in 0..steps {
-            let t = k as f64 * 1e-3;
-            let (f_ext, v_cmd) = drive(t);
-            let inputs = Inputs {
-                f_ext: InputPoly::held(t, f_ext),
-                v_cmd,
-                ..Default::default()
-            };
-            sim.do_step(t + 1e-3, &inputs).unwrap();
-            for (hj, bj) in sim.state.plant.h.iter().zip(bounds(&sim)) {
-                for (h, b) in hj.iter().zip(bj) {
-                    worst = worst.max(h.abs() / b);
+            let t = k as f64 * dt;
+            sim.do_step(t + dt, &drive(t)).unwrap();
+            let p = &sim.state.plant;
+            let fe = sim.plant.elastic_forces(p.delta);
+            for j in 0..2 {
+                for (i, ci) in c.iter().enumerate() {
+                    let fbar = fe[j] - p.h[j][i] / ci;
+                    let out = (lo[j] - fbar).max(fbar - hi[j]).max(0.0);
+                    worst = worst.max(out / (hi[j] - lo[j]));
                 }
             }
         }
         (worst, sim)
     }
 
-    /// The QLV bound of eq 8 (`Plant::qlv_state_bounds`): the states of a 12 s Fig. 10 run and
-    /// of a force-mode run at other film parameters stay within half of it (the physical
-    /// range) and restore; a state beyond it is refused, named.
+    /// The QLV limits of eq 8 (`Plant::qlv_state_limits`) hold for the runs the FMU makes: in
+    /// a 12 s Fig. 10 run and in position mode at other film and QLV parameters with jumps of
+    /// the imposed position across the stroke (a slow and a fast memory), the implied Fbar
+    /// stays in the span of F_e with 0 (to 1e-9 of it), every state restores, and one stepped
+    /// on from a forged state at the edge of the limits restores too (the limits are closed
+    /// under the update). A state outside them is refused, named; Model Exchange holds any
+    /// finite state. Force mode is not held to them: its RK4 drifts from eq 8's relation
+    /// without bound over a long memory (nu = 0, 30 ms steps, 372 s: h21 = 8.0 N where eq 8
+    /// gives 1.2 N), and such a state restores.
     #[test]
-    fn qlv_states_of_runs_lie_within_their_bound() {
-        let plant = Plant::new(Params::default());
-        let b = plant.qlv_state_bounds(0.0);
-        let fe: Vec<[f64; 2]> = (1..4096)
-            .map(|k| plant.elastic_forces(plant.params.d * (2.0 * k as f64 / 4096.0 - 1.0)))
-            .collect();
-        let (lo, hi) = fe
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(l, h), f| (l.min(f[0]), h.max(f[0])));
-        eprintln!(
-            "F_min {lo} F_max {hi} c {:?} bounds {b:?}",
-            plant.params.qlv.c()
-        );
-        let mut force = Config {
-            mode: MotionMode::Force,
-            delta_start: 0.003,
+    fn qlv_states_of_runs_lie_within_the_limits_of_eq_8() {
+        let mut position = Config {
+            mode: MotionMode::Position,
             ..Config::default()
         };
-        force.control.enabled = false;
-        force.params.film.yeoh[0] *= 1.7;
-        force.params.film.lambda_p *= 1.1;
-        force.params.qlv.c1 = 0.4;
-        force.params.qlv.nu = [20.0, 0.3];
-        // Force mode as tests/driver.rs drives it: a cosine force and a square-wave voltage.
-        let drive = |t: f64| {
-            let v = if (t / 0.4).fract() < 0.5 {
-                3000.0
-            } else {
-                500.0
-            };
-            (1.4 * (7.0 * t).cos(), [v, 0.0])
+        position.control.enabled = false;
+        position.params.film.yeoh[0] *= 1.7;
+        position.params.film.lambda_p *= 1.1;
+        position.params.qlv.c1 = 0.4;
+        position.params.qlv.nu = [900.0, 0.3];
+        // Jumps between -19 and +19 mm every 0.1 s, with the films driven.
+        let jumps = |t: f64| Inputs {
+            delta: InputPoly::held(
+                t,
+                if (t / 0.2).fract() < 0.5 {
+                    -0.019
+                } else {
+                    0.019
+                },
+            ),
+            v_cmd: [3000.0, 500.0],
+            ..Default::default()
         };
-        type Drive<'a> = &'a dyn Fn(f64) -> (f64, [f64; 2]);
+        type Drive<'a> = &'a dyn Fn(f64) -> Inputs;
         let cases: [(Config, usize, Drive); 2] = [
-            (Config::default(), 12_000, &|_| (0.0, [0.0; 2])),
-            (force.clone(), 12_000, &drive),
+            (Config::default(), 12_000, &|_| Inputs::default()),
+            (position.clone(), 3_000, &jumps),
         ];
+        let kind = RunKind::Stepped { ended: false };
         for (cfg, steps, drive) in cases {
-            let (worst, sim) = qlv_ratio(&cfg, steps, drive);
-            eprintln!("{:?}: largest |h| / bound {worst}", cfg.mode);
-            assert!(worst < 0.5, "{:?}: {worst}", cfg.mode);
-            let kind = RunKind::Stepped { ended: false };
+            let (worst, sim) = qlv_excess(&cfg, steps, 1e-3, drive);
+            assert!(
+                worst <= 1e-9,
+                "{:?}: Fbar beyond the span by {worst} of it",
+                cfg.mode
+            );
             let saved = sim.saved_state();
             assert!(Simulation::from_state(cfg.clone(), 0.0, saved.clone(), kind).is_ok());
-            let bound = sim.plant.qlv_state_bounds(saved.plant.delta)[0][1];
-            for (h, refused) in [(9e252, true), (bound * 1.001, true), (-bound * 0.49, false)] {
+            let (low, high) = sim.plant.qlv_state_limits(saved.plant.delta)[0][1];
+            let span = high - low;
+            for (h, refused) in [
+                (9e252, true),
+                (high + 1e-3 * span, true),
+                (low - 1e-3 * span, true),
+                (high - 1e-3 * span, false),
+                (low + 1e-3 * span, false),
+            ] {
                 let mut forged = saved.clone();
                 forged.plant.h[0][1] = h;
                 let r = Simulation::from_state(cfg.clone(), 0.0, forged.clone(), kind);
-                assert_eq!(r.is_err(), refused, "{h}");
-                if let Err(e) = r {
-                    assert!(
-                        matches!(
-                            e,
-                            RestoreError::Qlv {
-                                film: 0,
-                                state: 1,
-                                ..
-                            }
-                        ),
-                        "{e:?}"
-                    );
-                    let text = e.to_string();
-                    assert!(text.starts_with(&format!("the QLV state h12 = {h:e} N of film 1")));
-                    assert!(text.contains("eq 8"), "{text}");
+                assert_eq!(r.is_err(), refused, "{:?}: h12 = {h}", cfg.mode);
+                match r {
+                    Err(e) => {
+                        assert!(
+                            matches!(
+                                e,
+                                RestoreError::Qlv {
+                                    film: 0,
+                                    state: 1,
+                                    ..
+                                }
+                            ),
+                            "{e:?}"
+                        );
+                        let text = e.to_string();
+                        let want = format!("the QLV state h12 = {h:e} N of film 1 is outside [");
+                        assert!(text.starts_with(&want), "{text}");
+                        assert!(text.contains("eq 8"), "{text}");
+                    }
+                    Ok(mut run) => {
+                        // Stepped on across the stroke, it stays within the limits.
+                        for k in 0..200 {
+                            let t = saved.time + k as f64 * 1e-3;
+                            run.do_step(t + 1e-3, &jumps(t)).unwrap();
+                            let st = run.saved_state();
+                            let r = Simulation::from_state(cfg.clone(), 0.0, st, kind);
+                            assert!(r.is_ok(), "{:?}: {:?} after {k} steps", cfg.mode, r.err());
+                        }
+                    }
                 }
                 // Model Exchange holds any finite state.
                 assert!(Simulation::from_state(cfg.clone(), 0.0, forged, RunKind::TimeSet).is_ok());
             }
         }
+        // Force mode, the drift of RK4: no limits, the state restores.
+        let mut force = Config {
+            mode: MotionMode::Force,
+            delta_start: 0.003,
+            max_step: 0.03,
+            ..Config::default()
+        };
+        force.control.enabled = false;
+        force.control.sensor.ts = 0.03;
+        force.control.ts = 0.03;
+        force.params.film.yeoh[0] *= 1.7;
+        force.params.film.lambda_p = 4.4;
+        force.params.qlv.c1 = 0.4;
+        force.params.qlv.nu = [0.0, 0.0];
+        let drive = |t: f64| Inputs {
+            f_ext: InputPoly::held(t, 1.4 * (7.0 * t).cos()),
+            v_cmd: [
+                if (t / 0.4).fract() < 0.5 {
+                    3000.0
+                } else {
+                    500.0
+                },
+                0.0,
+            ],
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(force.clone(), 0.0, &drive(0.0)).unwrap();
+        for k in 0..12_401 {
+            let t = k as f64 * 0.03;
+            sim.do_step(t + 0.03, &drive(t)).unwrap();
+        }
+        let saved = sim.saved_state();
+        assert!(
+            sim.plant
+                .qlv_state_beyond(saved.plant.h, saved.plant.delta)
+                .is_some(),
+            "the drift: {:?}",
+            saved.plant.h
+        );
+        assert!(Simulation::from_state(force, 0.0, saved, kind).is_ok());
     }
 }

@@ -292,9 +292,9 @@ fn content_rules_refuse_and_change_nothing() {
             "substep grid point at",
         ),
         (
-            "a QLV state beyond the bound of eq 8",
+            "a QLV state beyond what eq 8 reaches",
             |s| s.sim.as_mut().unwrap().plant.h[0][1] = 9e252,
-            "the QLV state h12 = 9e252 N of film 1 is outside |h| <= ",
+            "the QLV state h12 = 9e252 N of film 1 is outside [",
         ),
         (
             "settled values without a run",
@@ -530,53 +530,55 @@ fn an_overflowing_run_is_discarded_and_round_trips() {
     assert_eq!(f.real("F_int"), 1e307);
 }
 
-/// The QLV states h_i (eq 8) of a Co-Simulation state: from the relaxed start,
-/// h_i = c_i [F_e - Fbar_i] with Fbar_i a convex combination of past F_e over the stroke, so
-/// |h_i| <= |c_i| (F_max - F_min). A state beyond twice that (the FMU's bound) is refused,
-/// named, changing nothing; one inside the physical range is accepted and steps on. The
-/// states of real runs (profile and force mode, to 12 s) lie well inside.
+/// The QLV states h_i (eq 8) of a Co-Simulation state of imposed motion: from the relaxed
+/// start, h_i = c_i (F_e - Fbar_i) with Fbar_i a weighted mean of past F_e (and 0), so Fbar_i
+/// stays in the span [lo, hi] of F_e over the stroke; the FMU accepts Fbar_i in
+/// [lo - S, hi + S] (S = hi - lo). Here, through serialized states, with lo and hi sampled on
+/// their own: a state with Fbar_i beyond that (by 0.1 % of S, or h = +-9e252 N) is refused,
+/// named, changing nothing; one just inside is accepted, and stepped on with jumps of the
+/// imposed position across the stroke, its states restore again (the set is closed under
+/// the update). The profile run is the default (Fig. 10); position mode runs at other film
+/// and QLV parameters. The states of both runs keep Fbar_i in [lo, hi] to 12 s. Force mode,
+/// integrated by RK4, is not held to this (docs/fmi.md): a long force-mode state whose h21
+/// has drifted beyond it restores.
 #[test]
 fn qlv_states_beyond_eq_8_are_refused() {
-    // Force mode at other film and QLV parameters, driven as tests/driver.rs drives it (a
-    // cosine force, a square-wave voltage); the profile run is the default, Fig. 10.
     let p0 = Params::default();
     let mut p1 = p0.clone();
     p1.film.yeoh[0] *= 1.7;
     p1.film.lambda_p *= 1.1;
     p1.qlv.c1 = 0.4;
     p1.qlv.nu = [20.0, 0.3];
-    let force_reals = [
-        ("motion.delta_start", 0.003),
+    let position_reals = [
         ("film.C1", p1.film.yeoh[0]),
         ("film.lambda_p", p1.film.lambda_p),
         ("qlv.c1", p1.qlv.c1),
         ("qlv.nu1", p1.qlv.nu[0]),
         ("qlv.nu2", p1.qlv.nu[1]),
+        ("V1_in", 3000.0),
+        ("V2_in", 500.0),
     ];
-    let drive = |f: &Fmu, k: usize| {
-        let t = k as f64 * 1e-3;
-        f.set_real("F_ext_in", 1.4 * (7.0 * t).cos());
-        f.set_real("V1_in", if k % 400 < 200 { 3000.0 } else { 500.0 });
+    // Position mode: the imposed position jumps between -19 and +19 mm every 100 ms.
+    let jump = |f: &Fmu, k: usize| {
+        let x = if k % 200 < 100 { -0.019 } else { 0.019 };
+        assert_eq!(f.set_real("delta_in", x), Status::Ok);
     };
-    let force = || Fmu::open_loop(&force_reals, &[("motion.mode", 3)]);
+    let position = || Fmu::open_loop(&position_reals, &[("motion.mode", 2)]);
     let runs: [(&str, &dyn Fn() -> Fmu, Params); 2] = [
-        ("profile", &|| Fmu::started(&[], &[]), p0),
-        ("force", &force, p1),
+        ("profile", &|| Fmu::started(&[], &[]), p0.clone()),
+        ("position", &position, p1),
     ];
     let step = |f: &Fmu, mode: &str, k: usize| {
-        if mode == "force" {
-            drive(f, k);
+        if mode == "position" {
+            jump(f, k);
         }
-        assert_eq!(
-            f.step(k as f64 * 1e-3, 1e-3),
-            Status::Ok,
-            "{mode} at {k} ms"
-        );
+        let s = f.step(k as f64 * 1e-3, 1e-3);
+        assert_eq!(s, Status::Ok, "{mode} at {k} ms: {:?}", f.messages());
     };
     for (mode, make, params) in runs {
         let plant = Plant::new(params);
         let d = plant.params.d;
-        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+        let (mut lo, mut hi) = ([0.0f64; 2], [0.0f64; 2]);
         for k in 1..10_000 {
             let fe = plant.elastic_forces(d * (k as f64 / 5_000.0 - 1.0));
             for j in 0..2 {
@@ -585,35 +587,41 @@ fn qlv_states_beyond_eq_8_are_refused() {
             }
         }
         let c = plant.params.qlv.c();
+        // The Fbar_i a plant state implies, and how far it leaves [lo, hi], in spans.
+        let fbar = |st: &de_actuator::model::actuator::PlantState, j: usize, i: usize| {
+            plant.elastic_forces(st.delta)[j] - st.h[j][i] / c[i]
+        };
+        let beyond = |x: f64, j: usize| (lo[j] - x).max(x - hi[j]).max(0.0) / (hi[j] - lo[j]);
         let f = make();
         for k in 0..100 {
             step(&f, mode, k);
         }
         let b = serialize(&f, get_state(&f));
         let (head, good) = decode(&b);
-        let delta = good.sim.as_ref().unwrap().plant.delta;
-        let bound = plant.qlv_state_bounds(delta);
+        let st = good.sim.as_ref().unwrap().plant;
         for (j, i) in [(0, 1), (1, 0)] {
-            let physical = c[i].abs() * (hi[j] - lo[j]);
             assert!(
-                bound[j][i] >= 2.0 * physical,
-                "{mode}: {bound:?} vs {physical}"
-            );
-            let seen = good.sim.as_ref().unwrap().plant.h[j][i].abs();
-            assert!(
-                seen < 0.5 * bound[j][i],
-                "{mode}: h{}{} = {seen}",
+                beyond(fbar(&st, j, i), j) < 1e-9,
+                "{mode}: h{}{}",
                 j + 1,
                 i + 1
             );
-            let forged = |h: f64| {
+            let forged = |x: f64| {
+                let mut s = good.clone();
+                // h = c (F_e - Fbar) for this Fbar.
+                let h = c[i] * (plant.elastic_forces(st.delta)[j] - x);
+                s.sim.as_mut().unwrap().plant.h[j][i] = h;
+                (h, encode(&head, &s))
+            };
+            let span = hi[j] - lo[j];
+            let own = serialize(&f, get_state(&f));
+            let outside = [hi[j] + 1.001 * span, lo[j] - 1.001 * span];
+            let absurd = [9e252, -9e252].map(|h| {
                 let mut s = good.clone();
                 s.sim.as_mut().unwrap().plant.h[j][i] = h;
-                encode(&head, &s)
-            };
-            let own = serialize(&f, get_state(&f));
-            for h in [9e252, -9e252, bound[j][i] * 1.001, -bound[j][i] * 1.001] {
-                let bytes = forged(h);
+                (h, encode(&head, &s))
+            });
+            for (h, bytes) in outside.map(forged).into_iter().chain(absurd) {
                 let (st, p) = deserialize(&f, &bytes);
                 assert_eq!(st, Status::Error, "{mode}: h = {h} accepted");
                 assert!(p.is_null());
@@ -631,36 +639,92 @@ fn qlv_states_beyond_eq_8_are_refused() {
                     "{mode}: the instance changed"
                 );
             }
-            // Just inside the physical range, with the sign of c_i (F_e above its mean).
-            let probe = Fmu::new();
-            let (st, p) = deserialize(&probe, &forged(0.99 * physical * c[i].signum()));
-            assert_eq!(st, Status::Ok, "{mode}: {:?}", probe.messages());
-            assert_eq!(set_state(&probe, p), Status::Ok);
-            assert_eq!(
-                probe.step(0.1, 1e-3),
-                Status::Ok,
-                "{mode}: {:?}",
-                probe.messages()
-            );
+            // Just inside, at either edge: accepted; stepped on across the stroke, every state
+            // restores again.
+            for x in [hi[j] + 0.99 * span, lo[j] - 0.99 * span] {
+                let probe = Fmu::new();
+                let (st, p) = deserialize(&probe, &forged(x).1);
+                assert_eq!(st, Status::Ok, "{mode}: {:?}", probe.messages());
+                assert_eq!(set_state(&probe, p), Status::Ok);
+                for k in 100..400 {
+                    jump(&probe, k);
+                    let s = probe.step(k as f64 * 1e-3, 1e-3);
+                    assert_eq!(s, Status::Ok, "{mode}: {:?}", probe.messages());
+                    if k % 50 == 0 {
+                        let again = serialize(&probe, get_state(&probe));
+                        let other = Fmu::new();
+                        let (s, _) = deserialize(&other, &again);
+                        assert_eq!(s, Status::Ok, "{mode} at {k} ms: {:?}", other.messages());
+                    }
+                }
+            }
         }
-        // On to 12 s (the default run is the paper's Fig. 10): the end state restores.
+        // On to 12 s: Fbar stays in [lo, hi] and the end state restores.
         for k in 100..12_000 {
             step(&f, mode, k);
         }
         let b = serialize(&f, get_state(&f));
         let end = decode(&b).1.sim.unwrap().plant;
-        let bound = plant.qlv_state_bounds(end.delta);
         for (j, i) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-            let ratio = end.h[j][i].abs() / bound[j][i];
-            eprintln!("{mode} at 12 s: |h{}{}| / bound = {ratio}", j + 1, i + 1);
-            assert!(ratio < 0.5, "{mode}: h{}{} = {}", j + 1, i + 1, end.h[j][i]);
+            let x = beyond(fbar(&end, j, i), j);
+            assert!(
+                x < 1e-9,
+                "{mode} at 12 s: h{}{} = {}: {x}",
+                j + 1,
+                i + 1,
+                end.h[j][i]
+            );
         }
         let probe = Fmu::new();
+        let (s, _) = deserialize(&probe, &b);
+        assert_eq!(s, Status::Ok, "{mode}: {:?}", probe.messages());
+    }
+    // Force mode: 30 ms steps, no QLV decay (nu = 0), 372 s: RK4 has taken h21 well beyond what
+    // eq 8 gives; the state restores (force mode is not held to the rule).
+    let reals = [
+        ("motion.delta_start", 0.003),
+        ("film.C1", 1.7 * p0.film.yeoh[0]),
+        ("film.lambda_p", 4.4),
+        ("qlv.c1", 0.4),
+        ("qlv.nu1", 0.0),
+        ("qlv.nu2", 0.0),
+        ("solver.max_step", 0.03),
+        ("sensor.Ts", 0.03),
+        ("controller.Ts", 0.03),
+    ];
+    let f = Fmu::open_loop(&reals, &[("motion.mode", 3)]);
+    for k in 0..12_401 {
+        let t = k as f64 * 0.03;
+        f.set_real("F_ext_in", 1.4 * (7.0 * t).cos());
+        f.set_real(
+            "V1_in",
+            if (t / 0.4).fract() < 0.5 {
+                3000.0
+            } else {
+                500.0
+            },
+        );
         assert_eq!(
-            deserialize(&probe, &b).0,
+            f.step(t, 0.03),
             Status::Ok,
-            "{mode}: {:?}",
-            probe.messages()
+            "force at {t} s: {:?}",
+            f.messages()
         );
     }
+    let b = serialize(&f, get_state(&f));
+    let end = decode(&b).1.sim.unwrap().plant;
+    let mut p = p0.clone();
+    p.film.yeoh[0] *= 1.7;
+    p.film.lambda_p = 4.4;
+    p.qlv.c1 = 0.4;
+    p.qlv.nu = [0.0, 0.0];
+    let plant = Plant::new(p);
+    assert!(
+        plant.qlv_state_beyond(end.h, end.delta).is_some(),
+        "no drift: {:?}",
+        end.h
+    );
+    let probe = Fmu::new();
+    let (s, _) = deserialize(&probe, &b);
+    assert_eq!(s, Status::Ok, "force: {:?}", probe.messages());
 }

@@ -651,8 +651,8 @@ mod tests {
         );
     }
 
-    /// sim.plant.h: a stepped run's QLV states lie within the bound of eq 8, named; Model
-    /// Exchange holds any finite state.
+    /// sim.plant.h: the QLV states of a stepped run of imposed motion lie within the values eq 8
+    /// reaches, named; Model Exchange holds any finite state.
     #[test]
     fn rule_qlv_states_within_eq_8() {
         let mut s = running(Interface::CoSimulation, 1e-3);
@@ -670,12 +670,13 @@ mod tests {
             ),
             "{e:?}"
         );
-        let want = "the QLV state h21 = 9e252 N of film 2 is outside |h| <= ";
+        let want = "the QLV state h21 = 9e252 N of film 2 is outside [";
         assert!(text.starts_with(want), "{text}");
         assert!(
             text.ends_with(
-                " N, twice |c1| (F_max - F_min) over the stroke: from the relaxed start eq 8 \
-                 keeps it within |c1| (F_max - F_min)"
+                "] N, the values eq 8 reaches at this position from a relaxed start: h = c1 \
+                 (F_e - Fbar), Fbar a weighted mean of the film's past elastic forces (with 0, \
+                 widened by their span)"
             ),
             "{text}"
         );

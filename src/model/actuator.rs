@@ -201,8 +201,8 @@ pub struct Plant {
     assembles_over_stroke: bool,
 }
 
-/// The intervals over the stroke at whose ends F_e is sampled for the QLV bounds of eq 8
-/// ([`Plant::qlv_state_bounds`]).
+/// The intervals over the stroke at whose ends F_e is sampled for the QLV limits of eq 8
+/// ([`Plant::qlv_state_limits`]).
 const QLV_SAMPLES: usize = 4096;
 
 impl Plant {
@@ -446,42 +446,61 @@ impl Plant {
         ]
     }
 
-    /// The bounds |h_i| <= B of the QLV states of each film (eq 8) that any run started relaxed
-    /// keeps: B[j][i] = 2 |c_i| S_j + 1e-12 N, S_j the span of F_e of film j over the admissible
-    /// positions of the stroke, with 0 (see below). Integrating eq 8 by parts from the start
-    /// (h = 0, [`Self::relaxed_state`]) gives h_i(t) = c_i [F_e(t) - Fbar_i(t)], Fbar_i a
-    /// convex combination of past F_e (weights e^(-nu_i t) on F_e(0) and
-    /// nu_i e^(-nu_i (t - tau)) dtau); a jump of position (imposed motion) keeps it. Every past
-    /// position lay in the stroke, so |h_i| <= |c_i| (F_max - F_min). The integrators are not
-    /// exact: the Gauss weights of [`qlv::update_imposed`] are positive and, with the decay,
-    /// sum to at most 1 (less at large nu_i dt, down to 0), so Fbar_i lies between 0 and the
-    /// convex combination: hence the span [min(F_min, 0), max(F_max, 0)] (F_e(0) = 0: at the
-    /// default stroke the same as F_max - F_min to 2e-4). RK4 (force mode) errs by O((nu_i dt)^5)
-    /// per substep where nu_i dt <= 1 (the restore exempts larger), and sampled interior
-    /// extremes miss the true ones by O(1/N^2): the factor 2 covers both with room; the floor
-    /// covers rounding at c_i = 0. F_e is not assumed monotonic: it is sampled at N + 1 = 4097
-    /// points of [-d, d] (the ends only where the spring assembles over the whole stroke, the
-    /// others where [`Self::check_stroke`] admits them) and at `delta` (admissible, so the set
-    /// is never empty). About 8000 evaluations of eq 9: for a restore, not the step path.
-    pub fn qlv_state_bounds(&self, delta: f64) -> [[f64; PRONY]; FILMS] {
-        self.qlv_bounds_over(delta, 0..=QLV_SAMPLES)
+    /// The values of the QLV states (eq 8) that a run of imposed motion started relaxed can
+    /// reach, at the position `delta`: `limits[j][i] = (low, high)` for h_i of film j.
+    ///
+    /// Integrating eq 8 by parts from the start (h = 0, [`Self::relaxed_state`]) gives
+    /// `h_i = c_i (F_e(delta) - Fbar_i)`, Fbar_i a weighted mean of past elastic forces of the
+    /// film: the exact update of imposed motion ([`qlv::update_imposed`]) makes the new Fbar_i
+    /// the decay times the old one plus the Gauss weights times F_e at the substep's nodes, all
+    /// weights positive with a sum of at most 1 (less at large nu_i dt). So Fbar_i stays in
+    /// [lo, hi], the least and greatest F_e of the film over the stroke with 0 (a sum of weights
+    /// below 1 pulls it toward 0), and a jump of position keeps that. The limits allow Fbar_i
+    /// in [lo - S, hi + S], S = hi - lo, a margin for rounding and for the sampling of F_e. The
+    /// set is closed under the update (the hull of [lo - S, hi + S], the nodes' F_e and 0 is
+    /// itself), so a state within the limits steps to states within them. F_e is not assumed
+    /// monotonic: it is sampled at 4097 points of [-d, d] (the ends only where the spring
+    /// assembles over the whole stroke, the others where [`Self::check_stroke`] admits them)
+    /// and at `delta`. Force mode integrates eq 8 by RK4, whose error in this relation grows
+    /// with the memory 1/nu_i without bound: no such limits hold there. With c_i = 0, h_i stays
+    /// 0. About 8000 evaluations of eq 9: for a restore, not the step path.
+    pub fn qlv_state_limits(&self, delta: f64) -> [[(f64, f64); PRONY]; FILMS] {
+        self.qlv_limits_over(delta, 0..=QLV_SAMPLES)
     }
 
-    /// The same bounds from five of those points (both ends, their neighbours, the middle) and
-    /// `delta`: never more than [`Self::qlv_state_bounds`], and the same where F_e is monotonic
-    /// over the stroke. A restore accepts the states within these at once (a run's states keep
-    /// to a third of them) and computes the full bound only for one beyond (about 45 us).
-    pub fn qlv_state_bounds_quick(&self, delta: f64) -> [[f64; PRONY]; FILMS] {
+    /// The same limits from five of those points (both ends, their neighbours, the middle) and
+    /// `delta`: within [`Self::qlv_state_limits`], and the same where F_e is monotonic over the
+    /// stroke.
+    pub fn qlv_state_limits_quick(&self, delta: f64) -> [[(f64, f64); PRONY]; FILMS] {
         const N: usize = QLV_SAMPLES;
-        self.qlv_bounds_over(delta, [0, 1, N / 2, N - 1, N].into_iter())
+        self.qlv_limits_over(delta, [0, 1, N / 2, N - 1, N].into_iter())
     }
 
-    /// The bounds from the sample points `ks` of `0..=QLV_SAMPLES` and `delta`.
-    fn qlv_bounds_over(
+    /// The first QLV state `h` at `delta` outside the limits of [`Self::qlv_state_limits`]
+    /// (film, state, value, limits), if one is. A state within the quick limits
+    /// ([`Self::qlv_state_limits_quick`]) is within the full ones, which are computed (about
+    /// 45 us) only for a state beyond: the answer is that of the full limits alone.
+    pub fn qlv_state_beyond(
+        &self,
+        h: [[f64; PRONY]; FILMS],
+        delta: f64,
+    ) -> Option<(usize, usize, f64, (f64, f64))> {
+        let first = |limits: [[(f64, f64); PRONY]; FILMS]| {
+            (0..FILMS)
+                .flat_map(|j| (0..PRONY).map(move |i| (j, i)))
+                .find(|&(j, i)| !(h[j][i] >= limits[j][i].0 && h[j][i] <= limits[j][i].1))
+                .map(|(j, i)| (j, i, h[j][i], limits[j][i]))
+        };
+        first(self.qlv_state_limits_quick(delta))?;
+        first(self.qlv_state_limits(delta))
+    }
+
+    /// The limits from the sample points `ks` of `0..=QLV_SAMPLES` and `delta`.
+    fn qlv_limits_over(
         &self,
         delta: f64,
         ks: impl Iterator<Item = usize>,
-    ) -> [[f64; PRONY]; FILMS] {
+    ) -> [[(f64, f64); PRONY]; FILMS] {
         const N: usize = QLV_SAMPLES;
         let d = self.params.d;
         let mut lo = [0.0f64; FILMS];
@@ -504,7 +523,16 @@ impl Plant {
                 hi[j] = hi[j].max(fe[j]);
             }
         }
-        std::array::from_fn(|j| self.c.map(|ci| 2.0 * ci.abs() * (hi[j] - lo[j]) + 1e-12))
+        let fe = self.elastic_forces(delta);
+        std::array::from_fn(|j| {
+            let span = hi[j] - lo[j];
+            // Fbar in [lo - S, hi + S]: h = c (F_e - Fbar), ordered by the sign of c.
+            let (a, b) = (fe[j] - (hi[j] + span), fe[j] - (lo[j] - span));
+            self.c.map(|ci| {
+                let (x, y) = (ci * a, ci * b);
+                (x.min(y) - 1e-12, x.max(y) + 1e-12)
+            })
+        })
     }
 
     /// The forces of eq 12 at f64 values, with the elastic forces `fe` at delta already known
@@ -784,12 +812,15 @@ mod tests {
         assert_eq!(plant.clamp_command(-5.0), 0.0);
     }
 
-    /// The quick QLV bounds (five points and delta) are never more than the full ones (4097
-    /// points and delta), at the defaults, with a softening Yeoh film (C2 < 0: F_e may turn
-    /// over inside the stroke), other pre-stretches and strokes and positions; at the
-    /// defaults, where F_e is monotonic over the stroke, they are the full ones to 1e-9.
+    /// The QLV limits of eq 8 (`Plant::qlv_state_limits`) against F_e sampled here on its own,
+    /// at the defaults and with softening Yeoh films (C2 < 0: F_e may turn over inside the
+    /// stroke), other pre-stretches, strokes and positions: the limits are
+    /// c (F_e(delta) - Fbar) for Fbar at the ends of [lo - S, hi + S] (to rounding); the quick
+    /// limits lie within the full ones, equal at the defaults (F_e monotonic); where they are
+    /// narrower, a state between the two is accepted by `qlv_state_beyond` (the full limits
+    /// decide), and one just beyond the full limits is refused, named.
     #[test]
-    fn quick_qlv_bounds_never_exceed_the_full_ones() {
+    fn qlv_limits_are_those_of_eq_8_and_the_quick_ones_lie_within() {
         let mut cases = vec![Params::default()];
         for (c2, lambda_p, d) in [
             (-2000.0, 4.0, 0.02),
@@ -802,25 +833,62 @@ mod tests {
             p.d = d;
             cases.push(p);
         }
+        let mut narrower = 0;
         for (n, p) in cases.into_iter().enumerate() {
             let plant = Plant::new(p);
             let d = plant.params.d;
+            // F_e of each film over the interior of the stroke, with 0 (the ends may not
+            // assemble, and the limits take them only where they do: a slightly wider span).
+            let (mut lo, mut hi) = ([0.0f64; 2], [0.0f64; 2]);
+            for k in 1..4096 {
+                let x = -d + 2.0 * d * k as f64 / 4096.0;
+                if plant.check_stroke(x).is_err() {
+                    continue;
+                }
+                let fe = plant.elastic_forces(x);
+                for j in 0..2 {
+                    lo[j] = lo[j].min(fe[j]);
+                    hi[j] = hi[j].max(fe[j]);
+                }
+            }
             for delta in [0.0, 0.3 * d, -0.9 * d] {
-                let quick = plant.qlv_state_bounds_quick(delta);
-                let full = plant.qlv_state_bounds(delta);
+                let quick = plant.qlv_state_limits_quick(delta);
+                let full = plant.qlv_state_limits(delta);
+                let fe = plant.elastic_forces(delta);
                 for j in 0..FILMS {
+                    let s = hi[j] - lo[j];
                     for i in 0..PRONY {
+                        let c = plant.c[i];
+                        let (x, y) = (c * (fe[j] - hi[j] - s), c * (fe[j] - lo[j] + s));
+                        let (want_lo, want_hi) = (x.min(y), x.max(y));
+                        let (l, h) = full[j][i];
+                        let tol = 0.02 * (want_hi - want_lo);
                         assert!(
-                            quick[j][i] <= full[j][i],
-                            "case {n}, delta {delta}: {quick:?} {full:?}"
+                            (l - want_lo).abs() <= tol && (h - want_hi).abs() <= tol,
+                            "case {n}, delta {delta}, h{}{}: {:?} vs ({want_lo}, {want_hi})",
+                            j + 1,
+                            i + 1,
+                            full[j][i]
                         );
+                        let (ql, qh) = quick[j][i];
+                        assert!(ql >= l && qh <= h, "case {n}: {quick:?} {full:?}");
                         if n == 0 {
-                            let rel = (full[j][i] - quick[j][i]) / full[j][i];
-                            assert!(rel < 1e-9, "defaults, delta {delta}: {quick:?} {full:?}");
+                            assert!((ql - l).abs() + (qh - h).abs() < 1e-9 * (h - l));
+                        }
+                        if qh < h - 0.01 * (h - l) {
+                            narrower += 1;
+                            // Between the quick and the full limits: accepted.
+                            let mut st = [[0.0; PRONY]; FILMS];
+                            st[j][i] = 0.5 * (qh + h);
+                            assert_eq!(plant.qlv_state_beyond(st, delta), None, "case {n}");
+                            st[j][i] = h + 1e-6 * (h - l) + 1e-9;
+                            let (fj, fi, v, lim) = plant.qlv_state_beyond(st, delta).unwrap();
+                            assert_eq!((fj, fi, v, lim), (j, i, st[j][i], full[j][i]));
                         }
                     }
                 }
             }
         }
+        assert!(narrower > 0, "no case where the quick limits are narrower");
     }
 }
