@@ -661,3 +661,33 @@ fn a_passed_time_event_is_told_when_it_happens() {
     unsafe { assert_eq!(fmi2EnterContinuousTimeMode(m.c), Status::Ok) };
     assert_eq!(completed(Status::Ok), 0);
 }
+
+/// The nominals are positive whatever has been set (FMI 2.0 section 3.2.2), also before
+/// initialization ends, where a parameter is checked only against its declared minimum 0: a
+/// stroke `d` or a `V_max` of 0 or -0 gives the standard's 1.0 for its states' nominals, a
+/// valid one gives itself (call_sequence finding 16: `V_max = -0` set in Instantiated gave
+/// nominals of -0 for the voltages).
+#[test]
+fn nominals_are_positive_whatever_was_set() {
+    for (name, x, want) in [
+        ("d", -0.0, [1.0, 6700.0]),
+        ("d", 0.0, [1.0, 6700.0]),
+        ("d", 0.015, [0.015, 6700.0]),
+        ("V_max", -0.0, [0.02, 1.0]),
+        ("V_max", 0.0, [0.02, 1.0]),
+        ("V_max", 3000.0, [0.02, 3000.0]),
+    ] {
+        let m = Me::new();
+        let s = unsafe { fmi2SetReal(m.c, &vr(name), 1, &x) };
+        assert_eq!(s, Status::Ok, "{name} = {x}: {:?}", m.messages());
+        let mut nom = [0.0; N_STATES];
+        let s = unsafe { fmi2GetNominalsOfContinuousStates(m.c, nom.as_mut_ptr(), N_STATES) };
+        assert_eq!(s, Status::Ok, "{:?}", m.messages());
+        assert!(nom.iter().all(|&v| v > 0.0), "{name} = {x}: {nom:?}");
+        assert_eq!(
+            [nom[0], nom[6], nom[7]],
+            [want[0], want[1], want[1]],
+            "{name} = {x}"
+        );
+    }
+}

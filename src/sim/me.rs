@@ -30,16 +30,20 @@ const H0: usize = 2;
 const V0: usize = H0 + FILMS * PRONY;
 
 /// Nominal magnitudes of the states (m, m/s, N, V): the stroke, a typical speed, a typical
-/// QLV force, the voltage range.
+/// QLV force, the voltage range. A nominal is positive (FMI 2.0 section 3.2.2): where the
+/// stroke or V_max set so far is not a positive finite number (they are checked only when
+/// initialization ends, and the nominals may be asked before), the FMU has no information and
+/// gives 1.0, as the standard says.
 pub fn nominals(v_max: f64, d: f64) -> [f64; N_STATES] {
+    let known = |x: f64| if x > 0.0 && x.is_finite() { x } else { 1.0 };
     let mut n = [1.0; N_STATES];
-    n[0] = d;
+    n[0] = known(d);
     n[1] = 0.1;
     for x in n.iter_mut().take(V0).skip(H0) {
         *x = 1.0;
     }
     for x in n.iter_mut().skip(V0) {
-        *x = v_max;
+        *x = known(v_max);
     }
     n
 }
