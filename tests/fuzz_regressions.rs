@@ -879,7 +879,7 @@ fn model_exchange_values_that_overflow_are_a_discard() {
 /// output stayed, far outside the stroke. A Co-Simulation run writes delta, delta_dot, V1 and
 /// V2 from its plant state: a state whose saved ones differ from it is refused, naming the
 /// output, and the instance is unchanged. Its QLV state h21 = 9e252 N is refused first now
-/// (issue 24: the bound of eq 8); with that state set to 0 (and the checksum resealed), the
+/// (the values eq 8 reaches); with that state set to 0 (and the checksum resealed), the
 /// outputs are.
 #[test]
 fn a_state_whose_outputs_are_not_its_plant_state_is_refused() {
