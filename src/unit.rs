@@ -184,6 +184,10 @@ impl Unit {
         orders: &[i32],
         out: &mut [f64],
     ) -> Result<(), CoreError> {
+        // Nothing asked, nothing to check (also where no run or no rate exists): both faces.
+        if vrs.is_empty() {
+            return Ok(());
+        }
         self.plant("output derivatives (maxOutputDerivativeOrder = 0)")?
             .output_derivatives(vrs, orders, out)
     }

@@ -344,9 +344,10 @@ impl ControlLoop {
         };
         // The observer is driven by the force the clamped commands produce (eq 13).
         let held_f_em = self.linear_electric_force(x[1], v);
-        // A sum that cannot overflow ([`math::zero_if_finite`]). The held force stands for x[1], which it contains (NaN when x[1] is not finite, even at
-        // zero voltage); the commands are finite whatever the estimate (NaN saturates); the
-        // sample is held for the next tick.
+        // A sum that cannot overflow (`math::zero_if_finite`). The held force stands for x[1],
+        // which it contains (NaN when x[1] is not finite, even at zero voltage); the commands
+        // are finite whatever the estimate (NaN saturates); the sample is held for the next
+        // tick.
         let z = math::zero_if_finite;
         if ((z(x[0]) + z(held_f_em)) + (z(x[2]) + z(x[3])) + (z(y[0]) + z(y[1]))).is_nan() {
             return false;

@@ -221,10 +221,6 @@ impl Instance {
         orders: &[i32],
         out: &mut [f64],
     ) -> Status {
-        // Nothing asked, nothing to check (also where no run or no rate exists), as before.
-        if vrs.is_empty() {
-            return Status::Ok;
-        }
         let r = self.model.output_derivatives(vrs, orders, out);
         self.status(Func::GetRealOutputDerivatives, r)
     }

@@ -1,7 +1,7 @@
 //! One FMI 3.0 instance: the engine's [`Model`](crate::engine::model::Model) behind the
-//! FMI 3.0 calling conventions: the call state, the logger, the FMI 3.0 variables (arrays, `time`, event indicators) mapped to
-//! the engine's value references, and the mapping of engine errors to a logged message and an
-//! fmi3Status. Safe Rust, apart from the one call of the importer's logger.
+//! FMI 3.0 calling conventions: the call state, the logger, the FMI 3.0 variables (arrays,
+//! `time`, event indicators) mapped to the engine's value references, and the mapping of
+//! engine errors to a logged message and an fmi3Status. Safe Rust, apart from the one call of the importer's logger.
 
 use super::states::{Func, State, CODED};
 use super::types::{Fmi3InstanceEnvironment, LogMessageFn, Status};
@@ -305,9 +305,6 @@ impl Instance {
                 vrs.len(),
                 vrs.len()
             ));
-        }
-        if vrs.is_empty() {
-            return Status::Ok;
         }
         // Every value reference a scalar first; a scalar's FMI 3.0 value reference is its FMI
         // 2.0 one (`variables3`), so the engine takes them as they are, evaluates the rates once
