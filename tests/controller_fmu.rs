@@ -87,6 +87,11 @@ fn the_controller_guid_gives_a_co_simulation_controller() {
     assert!(f
         .last_message()
         .contains("DEController does not provide output derivatives"));
+    // An empty call asks for nothing and succeeds, as on the plant.
+    assert_eq!(
+        unsafe { fmi2GetRealOutputDerivatives(f.c, &cvr("V1_cmd"), 0, &o, &mut d) },
+        Status::Ok
+    );
 }
 
 #[test]
