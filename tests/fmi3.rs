@@ -729,6 +729,156 @@ fn fmu_states_round_trip_and_the_other_face_is_refused() {
     assert!(st.is_null());
 }
 
+/// A restored Co-Simulation state's QLV states are held to what eq 8 reaches from a relaxed
+/// start, through the FMI 3.0 face as through the FMI 2.0 one: `h_i = c_i (F_e - Fbar_i)`
+/// with Fbar_i within [lo - S, hi + S], lo and hi the least and greatest elastic force of the
+/// film over the stroke (with 0), S = hi - lo, sampled here independently of the FMU. A state
+/// beyond is refused with fmi3Error naming the state and changes nothing; one just inside
+/// steps on to fmi3OK with finite outputs, and every state it reaches restores again. In
+/// profile mode at the defaults, and in position mode at other film and QLV parameters with
+/// jumps of the imposed position.
+#[test]
+fn restored_qlv_states_are_held_to_eq_8() {
+    use de_actuator::model::{Params, Plant};
+    let p0 = Params::default();
+    let mut p1 = p0.clone();
+    p1.film.yeoh[0] *= 1.7;
+    p1.film.lambda_p *= 1.1;
+    p1.qlv.c1 = 0.4;
+    p1.qlv.nu = [20.0, 0.3];
+    let position_reals = [
+        ("film.C1", p1.film.yeoh[0]),
+        ("film.lambda_p", p1.film.lambda_p),
+        ("qlv.c1", p1.qlv.c1),
+        ("qlv.nu1", p1.qlv.nu[0]),
+        ("qlv.nu2", p1.qlv.nu[1]),
+        ("V1_in", 3000.0),
+        ("V2_in", 500.0),
+    ];
+    let position = || Fmu3::started(false, &position_reals, &[("motion.mode", 2)], false);
+    let profile = || Fmu3::started(false, &[], &[], true);
+    let runs: [(&str, &dyn Fn() -> Fmu3, Params); 2] =
+        [("profile", &profile, p0), ("position", &position, p1)];
+    for (mode, make, params) in runs {
+        // In position mode the imposed position jumps between -19 and +19 mm every 100 ms.
+        let step = |f: &Fmu3, k: usize| {
+            if mode == "position" {
+                let x = if k % 200 < 100 { -0.019 } else { 0.019 };
+                assert_eq!(f.set("delta_in", x), Status::Ok);
+            }
+            let (s, term, ..) = f.step(k as f64 * 1e-3, 1e-3);
+            assert!(
+                s == Status::Ok && !term,
+                "{mode} at {k} ms: {:?}",
+                f.messages()
+            );
+            for y in ["F_int", "delta", "F_ve1", "F_ve2"] {
+                assert!(f.get(y).is_finite(), "{mode} at {k} ms: {y}");
+            }
+        };
+        let plant = Plant::new(params);
+        let d = plant.params.d;
+        let (mut lo, mut hi) = ([0.0f64; 2], [0.0f64; 2]);
+        for k in 1..10_000 {
+            let fe = plant.elastic_forces(d * (k as f64 / 5_000.0 - 1.0));
+            for j in 0..2 {
+                lo[j] = lo[j].min(fe[j]);
+                hi[j] = hi[j].max(fe[j]);
+            }
+        }
+        let c = plant.params.qlv.c();
+        let f = make();
+        for k in 0..100 {
+            step(&f, k);
+        }
+        let mut st: Fmi3FmuState = null_mut();
+        assert_eq!(unsafe { fmi3GetFMUState(f.c, &mut st) }, Status::Ok);
+        let good = serialize(&f, st);
+        let fe = plant.elastic_forces(f.get("delta"));
+        for (j, i) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+            let name = format!("state.h{}{}", j + 1, i + 1);
+            let h0 = f.get(&name);
+            // The state of a run implies a Fbar within [lo, hi].
+            let fbar = fe[j] - h0 / c[i];
+            let span = hi[j] - lo[j];
+            assert!(
+                fbar >= lo[j] - 1e-9 * span && fbar <= hi[j] + 1e-9 * span,
+                "{mode}: {name} = {h0} implies Fbar = {fbar} outside [{}, {}]",
+                lo[j],
+                hi[j]
+            );
+            let at: Vec<usize> = (0..good.len() - 8)
+                .filter(|&k| good[k..k + 8] == h0.to_le_bytes())
+                .collect();
+            assert_eq!(at.len(), 1, "{mode}: the bytes of {name} occur once");
+            // The bytes with h = c (F_e - x), the checksum recomputed.
+            let forged_h = |h: f64| {
+                let mut b = good.clone();
+                b[at[0]..at[0] + 8].copy_from_slice(&h.to_le_bytes());
+                let end = b.len() - 4;
+                let crc = de_actuator::fmu_state::crc32(&b[..end]);
+                b[end..].copy_from_slice(&crc.to_le_bytes());
+                b
+            };
+            let forged = |x: f64| (c[i] * (fe[j] - x), forged_h(c[i] * (fe[j] - x)));
+            // The instance as it is now (the reads above evaluate its outputs).
+            let now = || {
+                let mut st: Fmi3FmuState = null_mut();
+                assert_eq!(unsafe { fmi3GetFMUState(f.c, &mut st) }, Status::Ok);
+                let b = serialize(&f, st);
+                assert_eq!(unsafe { fmi3FreeFMUState(f.c, &mut st) }, Status::Ok);
+                b
+            };
+            let own = now();
+            let beyond = [hi[j] + 1.001 * span, lo[j] - 1.001 * span].map(forged);
+            for (h, b) in beyond
+                .into_iter()
+                .chain([9e252, -9e252].map(|h| (h, forged_h(h))))
+            {
+                let mut s3: Fmi3FmuState = null_mut();
+                let s = unsafe { fmi3DeserializeFMUState(f.c, b.as_ptr(), b.len(), &mut s3) };
+                let what = format!(
+                    "the QLV state h{}{} = {h:e} N of film {}",
+                    j + 1,
+                    i + 1,
+                    j + 1
+                );
+                f.refused(s, &["fmi3DeserializeFMUState", &what, "eq 8"]);
+                assert!(s3.is_null(), "{mode}: a handle for {h}");
+                assert!(now() == own, "{mode}: the instance changed");
+            }
+            // Just inside, at either edge: accepted, and stepped on, every state restores.
+            for x in [hi[j] + 0.99 * span, lo[j] - 0.99 * span] {
+                let (h, b) = forged(x);
+                let g = Fmu3::new(false);
+                let mut s3: Fmi3FmuState = null_mut();
+                let s = unsafe { fmi3DeserializeFMUState(g.c, b.as_ptr(), b.len(), &mut s3) };
+                assert_eq!(s, Status::Ok, "{mode}: {name} = {h}: {:?}", g.messages());
+                assert_eq!(unsafe { fmi3SetFMUState(g.c, s3) }, Status::Ok);
+                assert_eq!(g.get(&name), h);
+                for k in 100..300 {
+                    step(&g, k);
+                    if k % 50 == 0 {
+                        let mut s4: Fmi3FmuState = null_mut();
+                        assert_eq!(unsafe { fmi3GetFMUState(g.c, &mut s4) }, Status::Ok);
+                        let again = serialize(&g, s4);
+                        let other = Fmu3::new(false);
+                        let mut s5: Fmi3FmuState = null_mut();
+                        let s = unsafe {
+                            fmi3DeserializeFMUState(other.c, again.as_ptr(), again.len(), &mut s5)
+                        };
+                        assert_eq!(s, Status::Ok, "{mode} at {k} ms: {:?}", other.messages());
+                        assert_eq!(unsafe { fmi3FreeFMUState(other.c, &mut s5) }, Status::Ok);
+                        assert_eq!(unsafe { fmi3FreeFMUState(g.c, &mut s4) }, Status::Ok);
+                    }
+                }
+                assert_eq!(unsafe { fmi3FreeFMUState(g.c, &mut s3) }, Status::Ok);
+            }
+        }
+        assert_eq!(unsafe { fmi3FreeFMUState(f.c, &mut st) }, Status::Ok);
+    }
+}
+
 /// A state belongs to the instance that created it: fmi3GetFMUState or
 /// fmi3DeserializeFMUState of another instance into it is refused with fmi3Error and a
 /// message naming the rule; the handle and its content are unchanged, and its owner still
