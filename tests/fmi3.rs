@@ -5,6 +5,8 @@
 //! states.
 
 mod common;
+#[path = "common/forge.rs"]
+mod forge;
 
 use common::{vr, Fmu};
 use de_actuator::fmi2::exports as f2;
@@ -729,24 +731,20 @@ fn fmu_states_round_trip_and_the_other_face_is_refused() {
     assert!(st.is_null());
 }
 
-/// A restored Co-Simulation state's QLV states are held to what eq 8 reaches from a relaxed
-/// start, through the FMI 3.0 face as through the FMI 2.0 one: `h_i = c_i (F_e - Fbar_i)`
-/// with Fbar_i within [lo - S, hi + S], lo and hi the least and greatest elastic force of the
-/// film over the stroke (with 0), S = hi - lo, sampled here independently of the FMU. A state
-/// beyond is refused with fmi3Error naming the state and changes nothing; one just inside
-/// steps on to fmi3OK with finite outputs, and every state it reaches restores again. In
-/// profile mode at the defaults, and in position mode at other film and QLV parameters with
-/// jumps of the imposed position.
+/// A restored Co-Simulation state's QLV states are held to eq 8 through the FMI 3.0 face:
+/// `Fbar_i = F_e - h_i / c_i` within `[lo - S, hi + S]` (lo, hi: the elastic force's range
+/// over the stroke, eq 9, sampled here on a grid of its own) in profile and position mode;
+/// force mode and Model Exchange are held to finiteness only; `h_i = 0` where `c_i = 0`.
 #[test]
 fn restored_qlv_states_are_held_to_eq_8() {
     use de_actuator::model::{Params, Plant};
-    let p0 = Params::default();
-    let mut p1 = p0.clone();
+    use forge::{decode, elastic_range, encode};
+    let mut p1 = Params::default();
     p1.film.yeoh[0] *= 1.7;
     p1.film.lambda_p *= 1.1;
     p1.qlv.c1 = 0.4;
     p1.qlv.nu = [20.0, 0.3];
-    let position_reals = [
+    let other = [
         ("film.C1", p1.film.yeoh[0]),
         ("film.lambda_p", p1.film.lambda_p),
         ("qlv.c1", p1.qlv.c1),
@@ -755,128 +753,160 @@ fn restored_qlv_states_are_held_to_eq_8() {
         ("V1_in", 3000.0),
         ("V2_in", 500.0),
     ];
-    let position = || Fmu3::started(false, &position_reals, &[("motion.mode", 2)], false);
-    let profile = || Fmu3::started(false, &[], &[], true);
-    let runs: [(&str, &dyn Fn() -> Fmu3, Params); 2] =
-        [("profile", &profile, p0), ("position", &position, p1)];
-    for (mode, make, params) in runs {
-        // In position mode the imposed position jumps between -19 and +19 mm every 100 ms.
-        let step = |f: &Fmu3, k: usize| {
-            if mode == "position" {
-                let x = if k % 200 < 100 { -0.019 } else { 0.019 };
-                assert_eq!(f.set("delta_in", x), Status::Ok);
-            }
-            let (s, term, ..) = f.step(k as f64 * 1e-3, 1e-3);
-            assert!(
-                s == Status::Ok && !term,
-                "{mode} at {k} ms: {:?}",
-                f.messages()
-            );
-            for y in ["F_int", "delta", "F_ve1", "F_ve2"] {
-                assert!(f.get(y).is_finite(), "{mode} at {k} ms: {y}");
-            }
-        };
-        let plant = Plant::new(params);
-        let d = plant.params.d;
-        let (mut lo, mut hi) = ([0.0f64; 2], [0.0f64; 2]);
-        for k in 1..10_000 {
-            let fe = plant.elastic_forces(d * (k as f64 / 5_000.0 - 1.0));
-            for j in 0..2 {
-                lo[j] = lo[j].min(fe[j]);
-                hi[j] = hi[j].max(fe[j]);
-            }
+    let pd = Params::default();
+    let mut p0 = pd.clone();
+    p0.qlv.c1 = 0.0;
+    // One step, its outputs finite; in position mode the imposed position jumps between -19
+    // and +19 mm every 30 ms.
+    let step = |f: &Fmu3, k: usize, mode: i64| {
+        if mode == 2 {
+            let x = if k % 60 < 30 { -0.019 } else { 0.019 };
+            assert_eq!(f.set("delta_in", x), Status::Ok);
         }
-        let c = plant.params.qlv.c();
-        let f = make();
-        for k in 0..100 {
-            step(&f, k);
+        let (s, term, ..) = f.step(k as f64 * 1e-3, 1e-3);
+        assert!(s == Status::Ok && !term, "{mode} {k}: {:?}", f.messages());
+        for y in ["F_int", "delta", "F_ve1", "F_ve2"] {
+            assert!(f.get(y).is_finite(), "mode {mode} at {k} ms: {y}");
         }
+    };
+    let restore = |into: &Fmu3, b: &[u8]| {
+        let mut st: Fmi3FmuState = null_mut();
+        let s = unsafe { fmi3DeserializeFMUState(into.c, b.as_ptr(), b.len(), &mut st) };
+        (s, st)
+    };
+    let now = |f: &Fmu3| {
         let mut st: Fmi3FmuState = null_mut();
         assert_eq!(unsafe { fmi3GetFMUState(f.c, &mut st) }, Status::Ok);
-        let good = serialize(&f, st);
-        let fe = plant.elastic_forces(f.get("delta"));
+        let b = serialize(f, st);
+        assert_eq!(unsafe { fmi3FreeFMUState(f.c, &mut st) }, Status::Ok);
+        b
+    };
+    let accepted = |b: &[u8], mode: i64, what: &str| {
+        let g = Fmu3::new(false);
+        let (s, st) = restore(&g, b);
+        assert_eq!(s, Status::Ok, "mode {mode}, {what}: {:?}", g.messages());
+        assert_eq!(unsafe { fmi3SetFMUState(g.c, st) }, Status::Ok);
+        for k in 100..120 {
+            step(&g, k, mode);
+        }
+        let again = now(&g);
+        assert_eq!(
+            restore(&Fmu3::new(false), &again).0,
+            Status::Ok,
+            "mode {mode}, {what}"
+        );
+    };
+    // (motion.mode, controller on, reals, the parameters they make).
+    type Run<'a> = (i64, bool, &'a [(&'a str, f64)], &'a Params);
+    let profile_c1_0 = [("qlv.c1", 0.0)];
+    let runs: [Run; 3] = [
+        (1, true, &profile_c1_0, &p0),
+        (2, false, &other, &p1),
+        (3, false, &[("V1_in", 2000.0), ("V2_in", 2000.0)], &pd),
+    ];
+    for (mode, controller, reals, params) in runs {
+        let f = Fmu3::started(false, reals, &[("motion.mode", mode)], controller);
+        for k in 0..100 {
+            step(&f, k, mode);
+        }
+        let good = now(&f);
+        let (head, saved) = decode(&good);
+        let st = saved.sim.as_ref().unwrap().plant;
+        let plant = Plant::new(params.clone());
+        let (lo, hi) = elastic_range(&plant);
+        let c = plant.params.qlv.c();
+        let fe = plant.elastic_forces(st.delta);
+        let forged = |j: usize, i: usize, h: f64| {
+            let mut s = saved.clone();
+            s.sim.as_mut().unwrap().plant.h[j][i] = h;
+            encode(&head, &s)
+        };
         for (j, i) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-            let name = format!("state.h{}{}", j + 1, i + 1);
-            let h0 = f.get(&name);
-            // The state of a run implies a Fbar within [lo, hi].
-            let fbar = fe[j] - h0 / c[i];
+            let name = format!("h{}{}", j + 1, i + 1);
             let span = hi[j] - lo[j];
-            assert!(
-                fbar >= lo[j] - 1e-9 * span && fbar <= hi[j] + 1e-9 * span,
-                "{mode}: {name} = {h0} implies Fbar = {fbar} outside [{}, {}]",
-                lo[j],
-                hi[j]
-            );
-            let at: Vec<usize> = (0..good.len() - 8)
-                .filter(|&k| good[k..k + 8] == h0.to_le_bytes())
-                .collect();
-            assert_eq!(at.len(), 1, "{mode}: the bytes of {name} occur once");
-            // The bytes with h = c (F_e - x), the checksum recomputed.
-            let forged_h = |h: f64| {
-                let mut b = good.clone();
-                b[at[0]..at[0] + 8].copy_from_slice(&h.to_le_bytes());
-                let end = b.len() - 4;
-                let crc = de_actuator::fmu_state::crc32(&b[..end]);
-                b[end..].copy_from_slice(&crc.to_le_bytes());
-                b
-            };
-            let forged = |x: f64| (c[i] * (fe[j] - x), forged_h(c[i] * (fe[j] - x)));
-            // The instance as it is now (the reads above evaluate its outputs).
-            let now = || {
-                let mut st: Fmi3FmuState = null_mut();
-                assert_eq!(unsafe { fmi3GetFMUState(f.c, &mut st) }, Status::Ok);
-                let b = serialize(&f, st);
-                assert_eq!(unsafe { fmi3FreeFMUState(f.c, &mut st) }, Status::Ok);
-                b
-            };
-            let own = now();
-            let beyond = [hi[j] + 1.001 * span, lo[j] - 1.001 * span].map(forged);
-            for (h, b) in beyond
-                .into_iter()
-                .chain([9e252, -9e252].map(|h| (h, forged_h(h))))
-            {
-                let mut s3: Fmi3FmuState = null_mut();
-                let s = unsafe { fmi3DeserializeFMUState(f.c, b.as_ptr(), b.len(), &mut s3) };
-                let what = format!(
-                    "the QLV state h{}{} = {h:e} N of film {}",
-                    j + 1,
-                    i + 1,
-                    j + 1
-                );
-                f.refused(s, &["fmi3DeserializeFMUState", &what, "eq 8"]);
-                assert!(s3.is_null(), "{mode}: a handle for {h}");
-                assert!(now() == own, "{mode}: the instance changed");
+            if c[i] == 0.0 {
+                // No memory: h_i stays 0, and any other value is refused.
+                assert!(st.h[j][i].abs() <= 1e-12, "{name} = {}", st.h[j][i]);
+                let (s, p) = restore(&f, &forged(j, i, 1e-9));
+                f.refused(s, &[&format!("the QLV state {name} = 1e-9 N"), "eq 8"]);
+                assert!(p.is_null());
+                continue;
             }
-            // Just inside, at either edge: accepted, and stepped on, every state restores.
-            for x in [hi[j] + 0.99 * span, lo[j] - 0.99 * span] {
-                let (h, b) = forged(x);
-                let g = Fmu3::new(false);
-                let mut s3: Fmi3FmuState = null_mut();
-                let s = unsafe { fmi3DeserializeFMUState(g.c, b.as_ptr(), b.len(), &mut s3) };
-                assert_eq!(s, Status::Ok, "{mode}: {name} = {h}: {:?}", g.messages());
-                assert_eq!(unsafe { fmi3SetFMUState(g.c, s3) }, Status::Ok);
-                assert_eq!(g.get(&name), h);
-                for k in 100..300 {
-                    step(&g, k);
-                    if k % 50 == 0 {
-                        let mut s4: Fmi3FmuState = null_mut();
-                        assert_eq!(unsafe { fmi3GetFMUState(g.c, &mut s4) }, Status::Ok);
-                        let again = serialize(&g, s4);
-                        let other = Fmu3::new(false);
-                        let mut s5: Fmi3FmuState = null_mut();
-                        let s = unsafe {
-                            fmi3DeserializeFMUState(other.c, again.as_ptr(), again.len(), &mut s5)
-                        };
-                        assert_eq!(s, Status::Ok, "{mode} at {k} ms: {:?}", other.messages());
-                        assert_eq!(unsafe { fmi3FreeFMUState(other.c, &mut s5) }, Status::Ok);
-                        assert_eq!(unsafe { fmi3FreeFMUState(g.c, &mut s4) }, Status::Ok);
-                    }
+            let fbar = fe[j] - st.h[j][i] / c[i];
+            if mode != 3 {
+                assert!(
+                    fbar >= lo[j] - 1e-9 * span && fbar <= hi[j] + 1e-9 * span,
+                    "mode {mode}: {name} implies Fbar = {fbar} outside [{}, {}]",
+                    lo[j],
+                    hi[j]
+                );
+            }
+            // h = c (F_e - x) for Fbar = x.
+            let h_at = |x: f64| c[i] * (fe[j] - x);
+            let (a, b) = (h_at(hi[j] + span), h_at(lo[j] - span));
+            let (low, high) = (a.min(b), a.max(b));
+            let beyond = [hi[j] + 1.001 * span, lo[j] - 1.001 * span].map(h_at);
+            for h in beyond.into_iter().chain([9e252, -9e252]) {
+                let (s, p) = restore(&f, &forged(j, i, h));
+                if mode == 3 {
+                    // Force mode: RK4 keeps no such relation; only finiteness is asked.
+                    assert_eq!(
+                        s,
+                        Status::Ok,
+                        "force mode, {name} = {h}: {:?}",
+                        f.messages()
+                    );
+                    assert_eq!(unsafe { fmi3FreeFMUState(f.c, &mut { p }) }, Status::Ok);
+                    continue;
                 }
-                assert_eq!(unsafe { fmi3FreeFMUState(g.c, &mut s3) }, Status::Ok);
+                let what = format!("the QLV state {name} = {h:e} N of film {}", j + 1);
+                f.refused(s, &["fmi3DeserializeFMUState", &what, "eq 8"]);
+                assert!(p.is_null());
+                assert!(
+                    now(&f) == good,
+                    "mode {mode}, {name} = {h}: the instance changed"
+                );
+                // The interval the message reports is the one computed here.
+                let m = f.last_message();
+                let inner = m
+                    .split("outside [")
+                    .nth(1)
+                    .and_then(|r| r.split("] N").next());
+                let ends: Vec<f64> = inner
+                    .unwrap_or_default()
+                    .split(", ")
+                    .filter_map(|x| x.parse().ok())
+                    .collect();
+                let tol = 1e-3 * c[i].abs() * span;
+                assert!(
+                    ends.len() == 2 && (ends[0] - low).abs() < tol && (ends[1] - high).abs() < tol,
+                    "mode {mode}: {m:?}, not [{low:e}, {high:e}]"
+                );
+            }
+            if mode != 3 {
+                for x in [hi[j] + 0.99 * span, lo[j] - 0.99 * span] {
+                    accepted(&forged(j, i, h_at(x)), mode, &name);
+                }
             }
         }
-        assert_eq!(unsafe { fmi3FreeFMUState(f.c, &mut st) }, Status::Ok);
     }
+    // Model Exchange: the states are the importer's; a QLV state far beyond eq 8's reach is
+    // set, saved and restored.
+    let m = Fmu3::started(true, &[], &[], false);
+    let _ = update(&m);
+    assert_eq!(unsafe { fmi3EnterContinuousTimeMode(m.c) }, Status::Ok);
+    let mut x = fmi3_states(&m);
+    x[3] = 9e252;
+    assert_eq!(
+        unsafe { fmi3SetContinuousStates(m.c, x.as_ptr(), 8) },
+        Status::Ok
+    );
+    let saved = now(&m);
+    let n = Fmu3::new(true);
+    let (s, st) = restore(&n, &saved);
+    assert_eq!(s, Status::Ok, "{:?}", n.messages());
+    assert_eq!(unsafe { fmi3SetFMUState(n.c, st) }, Status::Ok);
+    assert_eq!(fmi3_states(&n)[3], 9e252);
 }
 
 /// A state belongs to the instance that created it: fmi3GetFMUState or

@@ -1,87 +1,18 @@
 //! Forged FMU states: payloads with a valid envelope and checksum but content the FMU could
 //! never have produced are refused, and every state the FMU does produce round-trips. The
-//! payload layout is mirrored here independently of `src/fmi2/fmu_state.rs`; the first test
-//! checks that the mirror re-encodes a real state byte for byte.
+//! payload layout is mirrored in `tests/common/forge.rs`, independently of the FMU's; the
+//! first test checks that the mirror re-encodes a real state byte for byte.
 mod common;
+#[path = "common/forge.rs"]
+mod forge;
 
 use common::{deserialize, get_state, serialize, Fmu};
 use de_actuator::fmi2::exports::*;
 use de_actuator::fmi2::types::*;
-use de_actuator::fmu_state::crc32;
-use de_actuator::model::{Params, Plant, PlantState};
+use de_actuator::model::{Params, Plant};
 use de_actuator::variables::{by_name, index_of};
-use serde::{Deserialize, Serialize};
+use forge::{decode, elastic_range, encode, envelope, Saved};
 use std::ptr;
-
-#[derive(Serialize, Deserialize, Debug, Clone)]
-struct Ctl {
-    rng: [u64; 4],
-    next_sample: u64,
-    next_tick: u64,
-    meas: [f64; 2],
-    xhat: [f64; 4],
-    held_f_em: f64,
-    held_y: [f64; 2],
-    v_cmd: [f64; 2],
-    saturated: [bool; 2],
-}
-#[derive(Serialize, Deserialize, Debug, Clone)]
-struct SimS {
-    time: f64,
-    plant: PlantState,
-    control: Ctl,
-}
-#[derive(Serialize, Deserialize, Debug, Clone)]
-struct Saved {
-    state: u8,
-    reals: Vec<f64>,
-    ints: Vec<i32>,
-    bools: Vec<bool>,
-    strings: Vec<Vec<u8>>,
-    derivs: Vec<[f64; 2]>,
-    start_time: f64,
-    stop_time: Option<f64>,
-    sim: Option<SimS>,
-    dirty: bool,
-    last_step_status: u8,
-    terminated: bool,
-}
-
-/// Splits an envelope into (header up to payload, payload).
-fn split(bytes: &[u8]) -> (Vec<u8>, Vec<u8>) {
-    // magic 8 | version 4 | interface 1 | GUID length 2 | GUID | payload length 8 | ...
-    let glen = u16::from_le_bytes([bytes[13], bytes[14]]) as usize;
-    let p0 = 15 + glen + 8;
-    (
-        bytes[..15 + glen].to_vec(),
-        bytes[p0..bytes.len() - 4].to_vec(),
-    )
-}
-
-fn envelope(head: &[u8], payload: &[u8]) -> Vec<u8> {
-    let mut out = head.to_vec();
-    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    out.extend_from_slice(payload);
-    let c = crc32(&out);
-    out.extend_from_slice(&c.to_le_bytes());
-    out
-}
-
-/// The mirror's payload must be used up exactly (as the FMU requires).
-fn decode(bytes: &[u8]) -> (Vec<u8>, Saved) {
-    let (h, p) = split(bytes);
-    let (s, rest) = postcard::take_from_bytes(&p).expect("mirror decodes");
-    assert!(
-        rest.is_empty(),
-        "{} bytes left after the mirror",
-        rest.len()
-    );
-    (h, s)
-}
-
-fn encode(head: &[u8], s: &Saved) -> Vec<u8> {
-    envelope(head, &postcard::to_allocvec(s).unwrap())
-}
 
 fn set_state(f: &Fmu, s: Fmi2FmuState) -> Status {
     unsafe { fmi2SetFMUstate(f.c, s) }
@@ -577,15 +508,7 @@ fn qlv_states_beyond_eq_8_are_refused() {
     };
     for (mode, make, params) in runs {
         let plant = Plant::new(params);
-        let d = plant.params.d;
-        let (mut lo, mut hi) = ([0.0f64; 2], [0.0f64; 2]);
-        for k in 1..10_000 {
-            let fe = plant.elastic_forces(d * (k as f64 / 5_000.0 - 1.0));
-            for j in 0..2 {
-                lo[j] = lo[j].min(fe[j]);
-                hi[j] = hi[j].max(fe[j]);
-            }
-        }
+        let (lo, hi) = elastic_range(&plant);
         let c = plant.params.qlv.c();
         // The Fbar_i a plant state implies, and how far it leaves [lo, hi], in spans.
         let fbar = |st: &de_actuator::model::actuator::PlantState, j: usize, i: usize| {
