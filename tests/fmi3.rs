@@ -732,9 +732,10 @@ fn fmu_states_round_trip_and_the_other_face_is_refused() {
 }
 
 /// A restored Co-Simulation state's QLV states are held to eq 8 through the FMI 3.0 face:
-/// `Fbar_i = F_e - h_i / c_i` within `[lo - S, hi + S]` (lo, hi: the elastic force's range
-/// over the stroke, eq 9, sampled here on a grid of its own) in profile and position mode;
-/// force mode and Model Exchange are held to finiteness only; `h_i = 0` where `c_i = 0`.
+/// `Fbar_i = F_e - h_i / c_i` within `[lo - S, hi + S]`, `[lo, hi]` the elastic force's range
+/// over the stroke with 0 (eq 9, sampled here on a grid of its own), `S = hi - lo`, in profile
+/// and position mode; `h_i = 0` where `c_i = 0`; force mode and Model Exchange accept any
+/// finite value.
 #[test]
 fn restored_qlv_states_are_held_to_eq_8() {
     use de_actuator::model::{Params, Plant};
@@ -758,8 +759,12 @@ fn restored_qlv_states_are_held_to_eq_8() {
     p0.qlv.c1 = 0.0;
     // One step, its outputs finite; in position mode the imposed position jumps between -19
     // and +19 mm every 30 ms.
+    use de_actuator::sim::MotionMode;
+    const PROFILE: i64 = MotionMode::Profile as i64;
+    const POSITION: i64 = MotionMode::Position as i64;
+    const FORCE: i64 = MotionMode::Force as i64;
     let step = |f: &Fmu3, k: usize, mode: i64| {
-        if mode == 2 {
+        if mode == POSITION {
             let x = if k % 60 < 30 { -0.019 } else { 0.019 };
             assert_eq!(f.set("delta_in", x), Status::Ok);
         }
@@ -781,12 +786,21 @@ fn restored_qlv_states_are_held_to_eq_8() {
         assert_eq!(unsafe { fmi3FreeFMUState(f.c, &mut st) }, Status::Ok);
         b
     };
-    let accepted = |b: &[u8], mode: i64, what: &str| {
+    // Restored and set, the forged h12 (say) reads back as `state.h12`; 21 steps on (through a
+    // jump at 120 ms in position mode) the state restores again.
+    let accepted = |b: &[u8], mode: i64, name: &str, h: f64| {
         let g = Fmu3::new(false);
         let (s, st) = restore(&g, b);
+        let what = format!("{name} = {h}");
         assert_eq!(s, Status::Ok, "mode {mode}, {what}: {:?}", g.messages());
         assert_eq!(unsafe { fmi3SetFMUState(g.c, st) }, Status::Ok);
-        for k in 100..120 {
+        let read = g.get(&format!("state.{name}"));
+        assert_eq!(
+            read.to_bits(),
+            h.to_bits(),
+            "mode {mode}, {what}: read {read}"
+        );
+        for k in 100..121 {
             step(&g, k, mode);
         }
         let again = now(&g);
@@ -800,9 +814,9 @@ fn restored_qlv_states_are_held_to_eq_8() {
     type Run<'a> = (i64, bool, &'a [(&'a str, f64)], &'a Params);
     let profile_c1_0 = [("qlv.c1", 0.0)];
     let runs: [Run; 3] = [
-        (1, true, &profile_c1_0, &p0),
-        (2, false, &other, &p1),
-        (3, false, &[("V1_in", 2000.0), ("V2_in", 2000.0)], &pd),
+        (PROFILE, true, &profile_c1_0, &p0),
+        (POSITION, false, &other, &p1),
+        (FORCE, false, &[("V1_in", 2000.0), ("V2_in", 2000.0)], &pd),
     ];
     for (mode, controller, reals, params) in runs {
         let f = Fmu3::started(false, reals, &[("motion.mode", mode)], controller);
@@ -811,6 +825,10 @@ fn restored_qlv_states_are_held_to_eq_8() {
         }
         let good = now(&f);
         let (head, saved) = decode(&good);
+        assert!(
+            encode(&head, &saved) == good,
+            "the mirror re-encodes the FMI 3.0 state"
+        );
         let st = saved.sim.as_ref().unwrap().plant;
         let plant = Plant::new(params.clone());
         let (lo, hi) = elastic_range(&plant);
@@ -833,7 +851,7 @@ fn restored_qlv_states_are_held_to_eq_8() {
                 continue;
             }
             let fbar = fe[j] - st.h[j][i] / c[i];
-            if mode != 3 {
+            if mode != FORCE {
                 assert!(
                     fbar >= lo[j] - 1e-9 * span && fbar <= hi[j] + 1e-9 * span,
                     "mode {mode}: {name} implies Fbar = {fbar} outside [{}, {}]",
@@ -848,7 +866,7 @@ fn restored_qlv_states_are_held_to_eq_8() {
             let beyond = [hi[j] + 1.001 * span, lo[j] - 1.001 * span].map(h_at);
             for h in beyond.into_iter().chain([9e252, -9e252]) {
                 let (s, p) = restore(&f, &forged(j, i, h));
-                if mode == 3 {
+                if mode == FORCE {
                     // Force mode: RK4 keeps no such relation; only finiteness is asked.
                     assert_eq!(
                         s,
@@ -883,9 +901,9 @@ fn restored_qlv_states_are_held_to_eq_8() {
                     "mode {mode}: {m:?}, not [{low:e}, {high:e}]"
                 );
             }
-            if mode != 3 {
+            if mode != FORCE {
                 for x in [hi[j] + 0.99 * span, lo[j] - 0.99 * span] {
-                    accepted(&forged(j, i, h_at(x)), mode, &name);
+                    accepted(&forged(j, i, h_at(x)), mode, &name, h_at(x));
                 }
             }
         }

@@ -651,3 +651,32 @@ fn qlv_states_beyond_eq_8_are_refused() {
     let (s, _) = deserialize(&probe, &b);
     assert_eq!(s, Status::Ok, "force: {:?}", probe.messages());
 }
+
+/// What is not checked (docs/fmi.md): a Co-Simulation output computed from the plant state but
+/// not copied from it, here `F_ve1 = c0 F_e + h11 + h12` (eq 8), is accepted forged; a read
+/// returns the forged value until a step writes the outputs from the state, and the steps are
+/// those of the saved state.
+#[test]
+fn an_output_not_copied_from_the_state_is_read_as_saved_until_a_step() {
+    let good = base(50);
+    let (head, mut s) = decode(&good);
+    let k = ri("F_ve1");
+    let real = s.reals[k];
+    s.reals[k] = real + 1.0;
+    let forged = encode(&head, &s);
+    let (a, b) = (Fmu::new(), Fmu::new());
+    for (f, bytes) in [(&a, &forged), (&b, &good)] {
+        let (st, p) = deserialize(f, bytes);
+        assert_eq!(st, Status::Ok, "{:?}", f.messages());
+        assert_eq!(set_state(f, p), Status::Ok);
+    }
+    assert_eq!(a.real("F_ve1"), real + 1.0);
+    assert_eq!(b.real("F_ve1"), real);
+    for k in 50..60 {
+        let t = k as f64 * 1e-3;
+        assert_eq!((a.step(t, 1e-3), b.step(t, 1e-3)), (Status::Ok, Status::Ok));
+        for y in ["F_ve1", "F_int", "delta"] {
+            assert_eq!(a.real(y).to_bits(), b.real(y).to_bits(), "{y} at {k} ms");
+        }
+    }
+}

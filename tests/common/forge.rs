@@ -54,6 +54,7 @@ pub fn split(bytes: &[u8]) -> (Vec<u8>, Vec<u8>) {
     )
 }
 
+/// Seals a payload behind `head` (up to the GUID) with its length and CRC-32.
 pub fn envelope(head: &[u8], payload: &[u8]) -> Vec<u8> {
     let mut out = head.to_vec();
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
@@ -75,12 +76,15 @@ pub fn decode(bytes: &[u8]) -> (Vec<u8>, Saved) {
     (h, s)
 }
 
+/// The envelope of `s` encoded behind `head`.
 pub fn encode(head: &[u8], s: &Saved) -> Vec<u8> {
     envelope(head, &postcard::to_allocvec(s).unwrap())
 }
 
 /// The least and greatest elastic force (eq 9) of each film over the open stroke, and 0,
-/// sampled on this grid of 10,000 points (the FMU samples its own).
+/// sampled at 9,999 inner points of it. The FMU samples 4097 points, and the ends where the
+/// spring assembles there: its range may be a little wider, by less than the tests' margins
+/// (probes 1e-3 of the span beyond the limits and 1e-2 inside, limits compared to 1e-3).
 pub fn elastic_range(plant: &Plant) -> ([f64; 2], [f64; 2]) {
     let d = plant.params.d;
     let (mut lo, mut hi) = ([0.0f64; 2], [0.0f64; 2]);
