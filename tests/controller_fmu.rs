@@ -507,3 +507,38 @@ fn corrupt_controller_states_are_refused() {
     }
     unchanged(&c, &twin, 120);
 }
+
+/// A DEController run at a large start time (the master's time accumulated step by step,
+/// `t += h`, as masters do) saves states that restore and go on bit for bit. Its clocks are
+/// checked as pending (the events due at the time are still to be taken), so the rounding of
+/// the instants t0 + k Ts that made the plant refuse its own states there
+/// (`fuzz_regressions::states_saved_at_large_start_times_restore`) does not reach them; this
+/// holds it so.
+#[test]
+fn controller_states_at_large_start_times_restore() {
+    let starts =
+        std::iter::once(1_647_098.0).chain((0..=24).map(|k| 1e5 * 10f64.powf(k as f64 / 6.0)));
+    for t0 in starts {
+        let f = Fmu::of_guid(common::linked(), description::guid());
+        assert_eq!(f.setup(t0), Status::Ok);
+        assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
+        assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, Status::Ok);
+        let mut t = t0;
+        for k in 0..6 {
+            assert_eq!(set(&f, "F_int_meas", 0.3 * k as f64), Status::Ok);
+            assert_eq!(f.step(t, 1e-3), Status::Ok, "t0 = {t0}: {:?}", f.messages());
+            t += 1e-3;
+            let bytes = bytes_now(&f);
+            let g = Fmu::of_guid(common::linked(), description::guid());
+            let (s, p) = deserialize(&g, &bytes);
+            assert_eq!(s, Status::Ok, "t0 = {t0}, step {k}: {:?}", g.messages());
+            assert_eq!(unsafe { fmi2SetFMUstate(g.c, p) }, Status::Ok);
+            let (a, b) = (f.step(t, 1e-3), g.step(t, 1e-3));
+            assert_eq!((a, b), (Status::Ok, Status::Ok), "t0 = {t0}");
+            assert!(outputs(&f) == outputs(&g), "t0 = {t0}, step {k}");
+            let (s, p) = deserialize(&f, &bytes);
+            assert_eq!(s, Status::Ok);
+            assert_eq!(unsafe { fmi2SetFMUstate(f.c, p) }, Status::Ok);
+        }
+    }
+}

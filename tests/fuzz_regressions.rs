@@ -940,3 +940,61 @@ fn model_exchange_at_half_a_millisecond(
     }
     (a, log, cb, x)
 }
+
+/// controller target, `fuzz/regressions/controller/state_at_a_large_start_time_refused`: a
+/// plant instance started at t0 = 1,647,098 s and stepped 1 ms refused its own serialized
+/// state: "the next controller sample (next_sample) at 1647098.002 s does not follow the time
+/// 1647098.001 s within one period". The instants t0 + k Ts are rounded at the magnitude of
+/// t0 (2.3e-10 s there), so two of them one period apart can be further apart than the period
+/// plus the due tolerance (1e-12 s). Every state a run saves, at any start time the FMU
+/// accepts (up to 1e9 s), must restore and go on bit for bit.
+#[test]
+fn states_saved_at_large_start_times_restore() {
+    let starts =
+        std::iter::once(1_647_098.0).chain((0..=48).map(|k| 1e5 * 10f64.powf(k as f64 / 12.0)));
+    for t0 in starts {
+        let f = Fmu::new();
+        assert_eq!(f.setup(t0), Status::Ok);
+        assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
+        assert_eq!(
+            unsafe { fmi2ExitInitializationMode(f.c) },
+            Status::Ok,
+            "t0 = {t0}"
+        );
+        let mut t = t0;
+        for k in 0..4 {
+            assert_eq!(
+                f.step(t, 1e-3),
+                Status::Ok,
+                "t0 = {t0}, step {k}: {:?}",
+                f.messages()
+            );
+            t += 1e-3;
+            let bytes = common::serialize(&f, common::get_state(&f));
+            let g = Fmu::new();
+            let (s, p) = common::deserialize(&g, &bytes);
+            assert_eq!(
+                s,
+                Status::Ok,
+                "t0 = {t0}, after step {k}: {:?}",
+                g.messages()
+            );
+            assert_eq!(unsafe { fmi2SetFMUstate(g.c, p) }, Status::Ok);
+            let mut u = t;
+            for _ in 0..3 {
+                let (a, b) = (f.step(u, 1e-3), g.step(u, 1e-3));
+                assert_eq!((a, b), (Status::Ok, Status::Ok), "t0 = {t0}");
+                assert_eq!(
+                    f.real("F_int").to_bits(),
+                    g.real("F_int").to_bits(),
+                    "t0 = {t0}"
+                );
+                u += 1e-3;
+            }
+            // Back to where the saved run was, for the next step.
+            let (s, p) = common::deserialize(&f, &bytes);
+            assert_eq!(s, Status::Ok);
+            assert_eq!(unsafe { fmi2SetFMUstate(f.c, p) }, Status::Ok);
+        }
+    }
+}

@@ -611,12 +611,17 @@ impl ControlState {
             ("sample", self.next_sample, ts_s),
             ("tick", self.next_tick, ts_c),
         ];
+        // The instants and the time are rounded at their magnitude: two instants one period
+        // apart can lie a few units in the last place further apart than the period, far more
+        // than `eps` at large times (2.3e-10 s at 1.6e6 s against 1e-12 s). The bound on the
+        // far side allows four (`4 EPSILON |x|`); the near side is the loop's `due` exactly.
+        let round = |next: f64, t: f64| 4.0 * f64::EPSILON * next.abs().max(t.abs());
         for (what, k, period) in clocks_of {
             let next = at(k, period);
             let ok = match clocks {
-                Clocks::Processed(t) => next > t + eps && next <= t + period + eps,
-                Clocks::Stopped(t) => next > t && next <= t + period + eps,
-                Clocks::Pending(t) => next >= t - eps && next <= t + period + eps,
+                Clocks::Processed(t) => next > t + eps && next <= t + period + eps + round(next, t),
+                Clocks::Stopped(t) => next > t && next <= t + period + eps + round(next, t),
+                Clocks::Pending(t) => next >= t - eps && next <= t + period + eps + round(next, t),
                 Clocks::EachOther => k >= 1,
             };
             if !ok {
