@@ -509,33 +509,43 @@ fn corrupt_controller_states_are_refused() {
 }
 
 /// A DEController run at a large start time (the master's time accumulated step by step,
-/// `t += h`, as masters do) saves states that restore and go on bit for bit. Its clocks are
-/// checked as pending (the events due at the time are still to be taken), so the rounding of
-/// the instants t0 + k Ts that made the plant refuse its own states there
-/// (`fuzz_regressions::states_saved_at_large_start_times_restore`) does not reach them; this
-/// holds it so.
+/// `t += h`, as masters do) saves states that restore and go on bit for bit, at the default
+/// tick and at short ones. The time snaps to a tick within `at_tolerance` of the step's end;
+/// where that tolerance lay between a half and one unit in the last place of the time, a
+/// tick one unit before the end was neither taken nor snapped to, and the state that held it
+/// pending was refused (found by review, at 1e9 s with Ts = 0.1 ms, 1e8 s with 10 us, 9e6 s
+/// with 1 us and 3e8 s with 50 us).
 #[test]
 fn controller_states_at_large_start_times_restore() {
-    let starts =
-        std::iter::once(1_647_098.0).chain((0..=24).map(|k| 1e5 * 10f64.powf(k as f64 / 6.0)));
-    for t0 in starts {
-        let f = Fmu::of_guid(common::linked(), description::guid());
-        assert_eq!(f.setup(t0), Status::Ok);
-        assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
-        assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, Status::Ok);
+    let default = (0..=24).map(|k| (1e5 * 10f64.powf(k as f64 / 6.0), 1e-3));
+    let short = [(1e9, 1e-4), (1e8, 1e-5), (9e6, 1e-6), (3e8, 5e-5)];
+    for (t0, ts) in std::iter::once((1_647_098.0, 1e-3))
+        .chain(default)
+        .chain(short)
+    {
+        let make = || {
+            let f = Fmu::of_guid(common::linked(), description::guid());
+            assert_eq!(f.setup(t0), Status::Ok);
+            assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, Status::Ok);
+            assert_eq!(set(&f, "controller.Ts", ts), Status::Ok);
+            assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, Status::Ok);
+            f
+        };
+        let f = make();
         let mut t = t0;
         for k in 0..6 {
             assert_eq!(set(&f, "F_int_meas", 0.3 * k as f64), Status::Ok);
             assert_eq!(f.step(t, 1e-3), Status::Ok, "t0 = {t0}: {:?}", f.messages());
             t += 1e-3;
             let bytes = bytes_now(&f);
-            let g = Fmu::of_guid(common::linked(), description::guid());
+            let g = make();
             let (s, p) = deserialize(&g, &bytes);
-            assert_eq!(s, Status::Ok, "t0 = {t0}, step {k}: {:?}", g.messages());
+            let at = format!("t0 = {t0}, Ts = {ts}, step {k}");
+            assert_eq!(s, Status::Ok, "{at}: {:?}", g.messages());
             assert_eq!(unsafe { fmi2SetFMUstate(g.c, p) }, Status::Ok);
             let (a, b) = (f.step(t, 1e-3), g.step(t, 1e-3));
-            assert_eq!((a, b), (Status::Ok, Status::Ok), "t0 = {t0}");
-            assert!(outputs(&f) == outputs(&g), "t0 = {t0}, step {k}");
+            assert_eq!((a, b), (Status::Ok, Status::Ok), "{at}");
+            assert!(outputs(&f) == outputs(&g), "{at}");
             let (s, p) = deserialize(&f, &bytes);
             assert_eq!(s, Status::Ok);
             assert_eq!(unsafe { fmi2SetFMUstate(f.c, p) }, Status::Ok);

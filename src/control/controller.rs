@@ -397,14 +397,16 @@ impl std::fmt::Display for PassedOver {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Clocks {
     /// A run stepped to time `t` (Co-Simulation): every sample and tick due at `t` has been
-    /// taken, so the next sample and the next tick each lie in `(t + e, t + period + e]`.
+    /// taken, so the next sample and the next tick each lie after `t + e`, and the one before
+    /// each was due: at or before `t + e` (within one period of `t`).
     Processed(f64),
     /// A run that stopped at time `t` inside a substep (a Discard at the stroke): the events
-    /// at the end of that substep were not reached, so the next ones lie in
-    /// `(t, t + period + e]` (the stop can lie closer than `e` before them).
+    /// at the end of that substep were not reached, so the next ones lie after `t` (the stop
+    /// can lie closer than `e` before them), the ones before each at or before `t + e`.
     Stopped(f64),
     /// The events due at `t` are still to be taken (a loop that evaluates them on demand):
-    /// the next sample and tick lie in `[t - e, t + period + e]`.
+    /// the next sample and tick lie at or after `t - e`, the ones before each (if any) at or
+    /// before `t + e`.
     Pending(f64),
     /// A run whose time the importer sets (Model Exchange): the time may lie anywhere, even
     /// past a missed event, which the next event update reports. The two clocks only follow
@@ -611,17 +613,18 @@ impl ControlState {
             ("sample", self.next_sample, ts_s),
             ("tick", self.next_tick, ts_c),
         ];
-        // The instants and the time are rounded at their magnitude: two instants one period
-        // apart can lie a few units in the last place further apart than the period, far more
-        // than `eps` at large times (2.3e-10 s at 1.6e6 s against 1e-12 s). The bound on the
-        // far side allows four (`4 EPSILON |x|`); the near side is the loop's `due` exactly.
-        let round = |next: f64, t: f64| 4.0 * f64::EPSILON * next.abs().max(t.abs());
+        // The far side of each rule is "the instant before the next one was due at t", which
+        // the loop guarantees in floating point as it stands (it took that one at a time no
+        // later than t, and rounding is monotonic): "next <= t + period" is the same in exact
+        // arithmetic, but the rounding of t_start + k Ts at large |t_start| or |t| makes two
+        // instants one period apart lie further apart than the period plus e.
+        let prev_due = |k: u64, ts: f64, t: f64| k >= 1 && at(k - 1, ts) <= t + eps;
         for (what, k, period) in clocks_of {
             let next = at(k, period);
             let ok = match clocks {
-                Clocks::Processed(t) => next > t + eps && next <= t + period + eps + round(next, t),
-                Clocks::Stopped(t) => next > t && next <= t + period + eps + round(next, t),
-                Clocks::Pending(t) => next >= t - eps && next <= t + period + eps + round(next, t),
+                Clocks::Processed(t) => next > t + eps && prev_due(k, period, t),
+                Clocks::Stopped(t) => next > t && prev_due(k, period, t),
+                Clocks::Pending(t) => next >= t - eps && (k == 0 || prev_due(k, period, t)),
                 Clocks::EachOther => k >= 1,
             };
             if !ok {
@@ -1037,5 +1040,66 @@ mod tests {
         m.state.next_tick = 0;
         let (e, _) = refused(&m, Clocks::EachOther);
         assert!(matches!(e, ControlStateError::Clock { .. }), "{e:?}");
+    }
+
+    /// The clocks a run holds at any time a step can end, at large and negative start times
+    /// (found by fuzzing at t_start = 1,647,098 s; the negative ones by review): at each of
+    /// 2,000 times near t, the first instant not due at t is the next one, and the state
+    /// passes the rules of a stepped and of a stopped run; one index later is refused (the
+    /// previous one, still ahead, cannot have been taken). The instants t_start + k Ts are
+    /// rounded at the magnitude of t_start and t, so "next <= t + period" would refuse some.
+    #[test]
+    fn clocks_of_runs_at_large_and_negative_start_times_pass() {
+        let mut refused = vec![];
+        for (t_start, ts, near) in [
+            (1_647_098.0, 1e-3, 1_647_098.5),
+            (1e9, 1e-3, 1e9 + 3.0),
+            (-86_400.0, 1e-3, -200.0),
+            (-3_600.0, 1e-4, -20.0),
+            (-1e9, 1e-3, -1e9 + 7.0),
+        ] {
+            let mut cfg = ControlConfig {
+                ts,
+                ..Default::default()
+            };
+            cfg.sensor.ts = ts;
+            let l = ControlLoop::new(cfg, t_start).unwrap();
+            let eps = DUE_EPS * ts;
+            let mut refused_before = 0;
+            let k_near = ((near - t_start) / ts) as u64;
+            for j in 0..2_000u64 {
+                // A step that ends on an instant, or anywhere (a master's own sums).
+                let t = if j % 2 == 0 {
+                    l.tick_time(k_near + j / 2)
+                } else {
+                    near + j as f64 * 0.37e-3
+                };
+                // The loop's own arithmetic: the first index whose instant is not due at t.
+                let mut k = ((t - t_start) / ts).floor().max(0.0) as u64;
+                while l.tick_time(k) <= t + eps {
+                    k += 1;
+                }
+                while k > 1 && l.tick_time(k - 1) > t + eps {
+                    k -= 1;
+                }
+                let mut m = l.clone();
+                m.state.next_sample = k;
+                m.state.next_tick = k;
+                let at = (t_start, t, k);
+                assert_eq!(m.check_state(Clocks::Processed(t)), Ok(()), "{at:?}");
+                assert_eq!(m.check_state(Clocks::Stopped(t)), Ok(()), "{at:?}");
+                let next = m.tick_time(k);
+                refused_before += usize::from(next > t + ts + eps);
+                m.state.next_sample = k + 1;
+                assert!(m.check_state(Clocks::Processed(t)).is_err(), "{at:?}");
+            }
+            refused.push(refused_before);
+        }
+        // The rule of before ("next <= t + period + e") refused some of them at 1.6e6 s and
+        // at the negative start times.
+        assert!(
+            refused[0] > 0 && refused[2] > 0 && refused[3] > 0,
+            "{refused:?}"
+        );
     }
 }

@@ -267,17 +267,16 @@ impl ControllerModel {
         let end = t + h;
         let (mut l, now) = self.evaluate(run);
         now?;
-        while l.next_event() < end - at_tolerance(end, ts) {
+        let tol = at_tolerance(end, ts);
+        while l.next_event() < end - tol {
             let te = l.next_event();
             self.events_at(&mut l, te)?;
         }
-        // On the tick grid, the time is the tick's own (k Ts), however the master sums.
+        // On the tick grid, the time is the tick's own (k Ts), however the master sums: the
+        // next tick is at or after `end - tol` (the loop's own comparison, so that a tick one
+        // unit in the last place before `end` is never left behind the time it is pending at).
         let next = l.next_event();
-        let time = if (next - end).abs() <= at_tolerance(end, ts) {
-            next
-        } else {
-            end
-        };
+        let time = if next <= end + tol { next } else { end };
         self.run = Some(Run { committed: l, time });
         self.write_outputs();
         Ok(())
