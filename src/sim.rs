@@ -588,7 +588,10 @@ impl Simulation {
         end_forces: &mut Option<Forces<f64>>,
     ) -> bool {
         let t = self.state.time;
-        if next_event > t + 1e-9 * self.cfg.max_step {
+        // The controller's own test: with a tolerance of the substep's instead, an event a
+        // unit in the last place after t (rounding of t_start + k Ts) stayed pending where the
+        // loop would call it due, and the state saved there was refused.
+        if !self.ctl.is_due(next_event, t) {
             *end_forces = None;
             return true;
         }

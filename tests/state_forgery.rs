@@ -680,3 +680,44 @@ fn an_output_not_copied_from_the_state_is_read_as_saved_until_a_step() {
         }
     }
 }
+
+/// With substeps shorter than the controller's periods (`solver.max_step` = 0.1 ms, both
+/// periods 0.1 s), every state a run saves restores and goes on bit for bit. The step loop
+/// called an event due with a tolerance of the substep's (1e-13 s) instead of the
+/// controller's (1e-10 s), so a sample one unit in the last place after the end of a step
+/// (the rounding of t_start + k Ts near 2,000 s) stayed pending, and the saved state was
+/// refused (7 of these 96 states, found by review).
+#[test]
+fn states_of_runs_with_substeps_shorter_than_the_periods_restore() {
+    for j in 0..12 {
+        let t0 = 2000.0 + 137.3 * j as f64;
+        let reals = [
+            ("solver.max_step", 1e-4),
+            ("sensor.Ts", 0.1),
+            ("controller.Ts", 0.1),
+        ];
+        let f = Fmu::new();
+        assert_eq!(f.setup(t0), Status::Ok);
+        for (n, v) in reals {
+            assert_eq!(f.set_real(n, v), Status::Ok, "{n}");
+        }
+        unsafe {
+            assert_eq!(fmi2EnterInitializationMode(f.c), Status::Ok);
+            assert_eq!(fmi2ExitInitializationMode(f.c), Status::Ok);
+        }
+        let mut t = t0;
+        for k in 0..8 {
+            assert_eq!(f.step(t, 0.1), Status::Ok, "{:?}", f.messages());
+            t += 0.1;
+            let bytes = serialize(&f, get_state(&f));
+            let g = Fmu::new();
+            let (s, p) = deserialize(&g, &bytes);
+            assert_eq!(s, Status::Ok, "t0 = {t0}, step {k}: {:?}", g.messages());
+            assert_eq!(set_state(&g, p), Status::Ok);
+            if k == 7 {
+                assert_eq!((f.step(t, 0.1), g.step(t, 0.1)), (Status::Ok, Status::Ok));
+                assert_eq!(f.real("F_int").to_bits(), g.real("F_int").to_bits());
+            }
+        }
+    }
+}

@@ -197,6 +197,13 @@ impl ControlLoop {
         t_event <= t + DUE_EPS * scale
     }
 
+    /// Whether an event at `t_event` is due at `t`: the test [`Self::on_events_at`] takes
+    /// events by, and that a restored state's clocks are checked against.
+    #[inline(always)]
+    pub fn is_due(&self, t_event: f64, t: f64) -> bool {
+        Self::due(t_event, t, self.event_scale)
+    }
+
     /// The reference at time t.
     #[inline]
     pub fn reference(&self, t: f64, f_ref_in: f64) -> f64 {
