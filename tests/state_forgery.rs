@@ -721,3 +721,41 @@ fn states_of_runs_with_substeps_shorter_than_the_periods_restore() {
         }
     }
 }
+
+/// At large times the grid tolerance covers the rounding there: a step that ends 3 ns
+/// before a grid point (beyond 1e-6 of the 1 ms substep, within the rounding of t / h that
+/// the step loop allows at 1.6e6 s) ends on it, so that a following step of a few ns, which
+/// the loop takes as standing on that point, does not end within the tolerance beside it;
+/// every state saved restores (found by review: the second state was refused). Also at 9e8 s
+/// with 1 s substeps.
+#[test]
+fn the_grid_tolerance_covers_the_rounding_at_large_times() {
+    for (t0, h, point) in [
+        (1_647_098.000_5, 1e-3, 1_647_098.005),
+        (9e8 + 0.5, 1.0, 9e8 + 7.0),
+    ] {
+        let f = Fmu::new();
+        assert_eq!(f.setup(t0), Status::Ok);
+        assert_eq!(f.set_real("solver.max_step", h), Status::Ok);
+        unsafe {
+            assert_eq!(fmi2EnterInitializationMode(f.c), Status::Ok);
+            assert_eq!(fmi2ExitInitializationMode(f.c), Status::Ok);
+        }
+        // 3e-6 of the substep short of the point, then a step over it to just beside it.
+        let t1 = point - 3e-6 * h;
+        let t2 = t1 + 3.5e-6 * h;
+        for (t, step) in [(t0, t1 - t0), (t1, t2 - t1)] {
+            assert_eq!(f.step(t, step), Status::Ok, "{:?}", f.messages());
+            let bytes = serialize(&f, get_state(&f));
+            let g = Fmu::new();
+            let (s, p) = deserialize(&g, &bytes);
+            assert_eq!(
+                s,
+                Status::Ok,
+                "t0 = {t0}, after {t} + {step}: {:?}",
+                g.messages()
+            );
+            assert_eq!(set_state(&g, p), Status::Ok);
+        }
+    }
+}
