@@ -266,9 +266,8 @@ impl std::fmt::Display for RestoreError {
                 eps,
             } => write!(
                 f,
-                "time {time} s lies within {eps} s (the grid tolerance: 1e-6 solver.max_step and \
-                 the rounding at this time) of the {what} at {point} s without being on it: a \
-                 step that ends that close to it ends on it"
+                "time {time} s lies within {eps} s (1e-6 solver.max_step) of the {what} at \
+                 {point} s without being on it: a step that ends that close to it ends on it"
             ),
         }
     }
@@ -328,16 +327,6 @@ const NO_TIME: u64 = u64::MAX;
 /// communication point into the next step. 1e-6 max_step (1 ns at 1 ms) covers that drift
 /// and lies far below any period.
 const GRID_EPS: f64 = 1e-6;
-
-/// The grid tolerance of a run started at `t_start`, at time `t`: [`GRID_EPS`] of the
-/// substep, plus `16 EPSILON` of the magnitude the grid points and instants are rounded at
-/// (that of `t`, and of `t_start` for `t_start + k Ts`): 5.7e-9 s at 1.6e6 s, where 1 ns at
-/// 1 ms did not cover the rounding the step loop's skip of a point it stands on allows. One
-/// tolerance for the loop's end test, its snap to a point, and the restore's check.
-#[inline(always)]
-fn grid_tolerance(h: f64, t: f64, t_start: f64) -> f64 {
-    GRID_EPS * h + 16.0 * f64::EPSILON * t.abs().max(t_start.abs())
-}
 
 /// The substeps a step takes before [`Simulation::do_step`] checks its cap, max_substeps (a
 /// 1 ms step of the default run takes one).
@@ -511,7 +500,7 @@ impl Simulation {
     fn check_grid(&self) -> Result<(), RestoreError> {
         let t = self.state.time;
         let h = self.cfg.max_step;
-        let eps = grid_tolerance(h, t, self.ctl.t_start());
+        let eps = GRID_EPS * h;
         let k = (t / h).round();
         let c = &self.ctl.state;
         let previous = |k: u64, at: &dyn Fn(u64) -> f64| k.checked_sub(1).map(at);
@@ -868,14 +857,12 @@ impl Simulation {
     ) -> Result<Option<Forces<f64>>, StepStop> {
         let h = self.cfg.max_step;
         let eps = GRID_EPS * h;
-        // The end test and the snap to a point: the tolerance the restore checks by.
-        let tol = grid_tolerance(h, t_end, self.ctl.t_start());
         let t_start = self.state.time;
         let mut taken = 0u32;
         let mut end_forces = None;
         // A grid point or event within eps of t_end is taken as t_end, so the internal times
         // are always the canonical k * h however the master accumulates its time.
-        while self.state.time < t_end - tol {
+        while self.state.time < t_end - eps {
             let t = self.state.time;
             taken += 1;
             if self.beyond_substep_cap(taken, t_end - t_start) {
@@ -892,7 +879,7 @@ impl Simulation {
             let events = self.ctl.event_times();
             let next_event = events[0].min(events[1]);
             let next = grid.min(next_event);
-            let t_next = if next > t_end + tol { t_end } else { next };
+            let t_next = if next > t_end + eps { t_end } else { next };
             if t_next <= t || t_next.is_nan() {
                 // Only reachable if time could no longer resolve a substep; never loop on it.
                 return Err(StepStop::Stroke(StepError {
