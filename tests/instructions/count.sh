@@ -19,10 +19,9 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$root"
-# The default step's budget in instructions: the count of the code (2,038 with the finite
-# checks of docs/fuzzing.md finding 11 and the grid tolerance of finding 17's review; 1,988
-# before them) plus about 2.5 %, so that a gain cannot silently be lost (the target is 2,000:
-# docs/performance.md says what it would take).
+# The default step's budget in instructions: the count of the code (2,024 with the finite
+# checks of docs/fuzzing.md finding 11; 1,988 before them) plus about 3 %, so that a gain
+# cannot silently be lost (the target is 2,000: docs/performance.md says what it would take).
 budget="${INSTRUCTION_BUDGET:-2090}"
 target=2000
 mode=all
