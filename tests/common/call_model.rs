@@ -576,9 +576,40 @@ fn apply_op(w: &mut World, op: &Op) -> Result<(), String> {
                 .iter()
                 .all(|&v| by_vr(v).is_some_and(|x| matches!(x.kind, Kind::Real { .. })));
             if ok && matches!(a, Arr::Some) && all_real {
-                // Valid reads succeed, except in initialization mode with invalid parameters.
+                // Valid reads succeed, except in initialization mode with invalid parameters,
+                // and in Model Exchange at states the importer set whose outputs overflow
+                // (1e160 V: F_em = k x V^2, eq 2), a Discard that names the output
+                // (docs/fuzzing.md, findings 12 and 18). With the messages silenced, the
+                // model asks again with logStatusDiscard on (a refused read changes nothing
+                // the importer can see) and turns it off again.
                 let init = w.inst[i].as_ref().unwrap().state == State::InitializationMode;
-                ensure!(s == Status::Ok || init, "getReal of valid Reals: {:?}", s);
+                let me = w.inst[i].as_ref().is_some_and(|x| x.me);
+                let overflow = s == Status::Discard && me && {
+                    let said = |w: &World| {
+                        w.inst[i].as_ref().is_some_and(|x| {
+                            x._log.lock().unwrap().last().is_some_and(|m| {
+                                m.2.contains("cannot be evaluated at these states")
+                                    && m.2.contains("is not finite there")
+                            })
+                        })
+                    };
+                    said(w) || {
+                        let discards = [c"logStatusDiscard".as_ptr()];
+                        let c = comp(w, i);
+                        let mut again = vec![0.0; vrs.len()];
+                        unsafe {
+                            fmi2SetDebugLogging(c, 1, 1, discards.as_ptr());
+                            fmi2GetReal(c, vrs.as_ptr(), vrs.len(), again.as_mut_ptr());
+                            fmi2SetDebugLogging(c, 0, 1, discards.as_ptr());
+                        }
+                        said(w)
+                    }
+                };
+                ensure!(
+                    s == Status::Ok || init || overflow,
+                    "getReal of valid Reals: {:?}",
+                    s
+                );
             }
             if matches!(a, Arr::Null(_)) {
                 ensure_eq!(s, Status::Error);
