@@ -739,21 +739,8 @@ fn fmu_states_round_trip_and_the_other_face_is_refused() {
 #[test]
 fn restored_qlv_states_are_held_to_eq_8() {
     use de_actuator::model::{Params, Plant};
-    use forge::{decode, elastic_range, encode};
-    let mut p1 = Params::default();
-    p1.film.yeoh[0] *= 1.7;
-    p1.film.lambda_p *= 1.1;
-    p1.qlv.c1 = 0.4;
-    p1.qlv.nu = [20.0, 0.3];
-    let other = [
-        ("film.C1", p1.film.yeoh[0]),
-        ("film.lambda_p", p1.film.lambda_p),
-        ("qlv.c1", p1.qlv.c1),
-        ("qlv.nu1", p1.qlv.nu[0]),
-        ("qlv.nu2", p1.qlv.nu[1]),
-        ("V1_in", 3000.0),
-        ("V2_in", 500.0),
-    ];
+    use forge::{decode, elastic_range, encode, other_film_and_qlv};
+    let (p1, other) = other_film_and_qlv();
     let pd = Params::default();
     let mut p0 = pd.clone();
     p0.qlv.c1 = 0.0;

@@ -11,7 +11,7 @@ use de_actuator::fmi2::exports::*;
 use de_actuator::fmi2::types::*;
 use de_actuator::model::{Params, Plant};
 use de_actuator::variables::{by_name, index_of};
-use forge::{decode, elastic_range, encode, envelope, Saved};
+use forge::{decode, elastic_range, encode, envelope, other_film_and_qlv, Saved};
 use std::ptr;
 
 fn set_state(f: &Fmu, s: Fmi2FmuState) -> Status {
@@ -475,20 +475,7 @@ fn an_overflowing_run_is_discarded_and_round_trips() {
 #[test]
 fn qlv_states_beyond_eq_8_are_refused() {
     let p0 = Params::default();
-    let mut p1 = p0.clone();
-    p1.film.yeoh[0] *= 1.7;
-    p1.film.lambda_p *= 1.1;
-    p1.qlv.c1 = 0.4;
-    p1.qlv.nu = [20.0, 0.3];
-    let position_reals = [
-        ("film.C1", p1.film.yeoh[0]),
-        ("film.lambda_p", p1.film.lambda_p),
-        ("qlv.c1", p1.qlv.c1),
-        ("qlv.nu1", p1.qlv.nu[0]),
-        ("qlv.nu2", p1.qlv.nu[1]),
-        ("V1_in", 3000.0),
-        ("V2_in", 500.0),
-    ];
+    let (p1, position_reals) = other_film_and_qlv();
     // Position mode: the imposed position jumps between -19 and +19 mm every 100 ms.
     let jump = |f: &Fmu, k: usize| {
         let x = if k % 200 < 100 { -0.019 } else { 0.019 };

@@ -6,7 +6,7 @@
 #![allow(dead_code)]
 
 use de_actuator::fmu_state::crc32;
-use de_actuator::model::{Plant, PlantState};
+use de_actuator::model::{Params, Plant, PlantState};
 use serde::{Deserialize, Serialize};
 
 #[derive(Serialize, Deserialize, Debug, Clone)]
@@ -96,4 +96,24 @@ pub fn elastic_range(plant: &Plant) -> ([f64; 2], [f64; 2]) {
         }
     }
     (lo, hi)
+}
+
+/// Film and QLV parameters other than the defaults (a stiffer, more prestretched film, other
+/// Prony weights and rates, open-loop voltages), and the reals that set them through the API.
+pub fn other_film_and_qlv() -> (Params, [(&'static str, f64); 7]) {
+    let mut p = Params::default();
+    p.film.yeoh[0] *= 1.7;
+    p.film.lambda_p *= 1.1;
+    p.qlv.c1 = 0.4;
+    p.qlv.nu = [20.0, 0.3];
+    let reals = [
+        ("film.C1", p.film.yeoh[0]),
+        ("film.lambda_p", p.film.lambda_p),
+        ("qlv.c1", p.qlv.c1),
+        ("qlv.nu1", p.qlv.nu[0]),
+        ("qlv.nu2", p.qlv.nu[1]),
+        ("V1_in", 3000.0),
+        ("V2_in", 500.0),
+    ];
+    (p, reals)
 }
